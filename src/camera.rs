@@ -1,0 +1,1 @@
+//! Camera model (placeholder, being written).

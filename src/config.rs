@@ -1,0 +1,387 @@
+//! The TOML configuration: serde structs with defaults, and `validate()` which
+//! reports every problem with its key path (interfaces.md, "Config").
+//!
+//! Design: parsing (serde, unknown keys rejected) and validation (ranges and
+//! cross-field rules) are separate so `check-config` can list every problem at
+//! once instead of stopping at the first.
+
+use serde::Deserialize;
+use std::path::Path;
+
+/// Why a config could not be used. Each problem names its key path.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("config {path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("config {path}: {}", .problems.join("; "))]
+    Invalid { path: String, problems: Vec<String> },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    pub camera: CameraConfig,
+    #[serde(default)]
+    pub tracking: TrackingConfig,
+    #[serde(default)]
+    pub fit: FitConfig,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraConfig {
+    /// Width and height in pixels of the frames the keypoints refer to.
+    pub width: u32,
+    pub height: u32,
+    pub fx: Option<f64>,
+    pub fy: Option<f64>,
+    pub cx: Option<f64>,
+    pub cy: Option<f64>,
+    /// Horizontal field of view instead of fx/fy/cx/cy (square pixels, centred).
+    pub hfov_deg: Option<f64>,
+    pub distortion: Option<DistortionConfig>,
+    /// Optical centre above the floor, metres; enables the floor plane.
+    pub height_m: Option<f64>,
+    /// Positive = looking down.
+    #[serde(default)]
+    pub pitch_deg: f64,
+    #[serde(default)]
+    pub roll_deg: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistortionConfig {
+    /// "opencv" (k1, k2, p1, p2[, k3]) or "fisheye" (k1, k2, k3, k4).
+    pub model: String,
+    pub coeffs: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackingConfig {
+    /// false: every person gets the default skeleton (paper ablation).
+    pub personalize_skeleton: bool,
+    /// false: new skeletons start 3 m in front of the camera (paper ablation).
+    pub localize_init: bool,
+    /// Detection score a new person needs (the paper's alpha).
+    pub birth_score: f64,
+    /// Consecutive frames a candidate must be seen before it is confirmed.
+    pub birth_frames: u32,
+    /// Consecutive missed (or low-score) frames after which a track is deleted.
+    pub death_frames: u32,
+    /// A matched detection scoring below this counts as a miss for its track.
+    pub keep_score: f64,
+    /// Upper bound on simultaneous tracks (candidates included).
+    pub max_persons: usize,
+    /// Association gate: mean keypoint distance divided by the person's size.
+    pub gate: f64,
+    /// Frames over which a track's height is refined before it is frozen.
+    pub height_frames: u32,
+    pub default_height_m: f64,
+    pub min_height_m: f64,
+    pub max_height_m: f64,
+    /// Keypoint confidence below which a keypoint is ignored.
+    pub min_keypoint_conf: f64,
+}
+
+impl Default for TrackingConfig {
+    fn default() -> Self {
+        TrackingConfig {
+            personalize_skeleton: true,
+            localize_init: true,
+            birth_score: 0.5,
+            birth_frames: 3,
+            death_frames: 8,
+            keep_score: 0.25,
+            max_persons: 8,
+            gate: 1.0,
+            height_frames: 20,
+            default_height_m: 1.70,
+            min_height_m: 1.40,
+            max_height_m: 2.10,
+            min_keypoint_conf: 0.1,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FitConfig {
+    /// Gauss-Newton iterations per person per frame (fixed, bounded).
+    pub iterations: u32,
+    /// Iterations for the first fit of a new track.
+    pub birth_iterations: u32,
+    /// Width of the Gaussian kernel as a fraction of the person's 2D torso length.
+    pub sigma: f64,
+    /// Smallest kernel width in pixels.
+    pub sigma_min_px: f64,
+    /// Joint-limit weight (the paper's w_L).
+    pub w_limits: f64,
+    /// Acceleration weight (the paper's w_A).
+    pub w_accel: f64,
+    /// Weight of the pull towards a neutral standing posture.
+    pub w_pose: f64,
+    /// "gauss-newton" (default) or "gradient" (the paper's plain gradient ascent).
+    pub solver: String,
+}
+
+impl Default for FitConfig {
+    fn default() -> Self {
+        FitConfig {
+            iterations: 6,
+            birth_iterations: 30,
+            sigma: 0.5,
+            sigma_min_px: 4.0,
+            w_limits: 0.1,
+            w_accel: 0.05,
+            w_pose: 0.01,
+            solver: "gauss-newton".into(),
+        }
+    }
+}
+
+pub const MAX_ITERATIONS: u32 = 200;
+pub const MAX_PERSONS: usize = 32;
+
+impl Config {
+    /// Parses TOML text; `path` names the source in messages.
+    pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            path: path.to_string(),
+            message: one_line(&e.to_string()),
+        })?;
+        let problems = cfg.validate();
+        if problems.is_empty() {
+            Ok(cfg)
+        } else {
+            Err(ConfigError::Invalid {
+                path: path.to_string(),
+                problems,
+            })
+        }
+    }
+
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Config::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Every problem of the config, each naming its key path; empty if fine.
+    pub fn validate(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        let c = &self.camera;
+        if c.width == 0 || c.width > 16384 {
+            p.push(format!("camera.width = {} must be in 1..=16384", c.width));
+        }
+        if c.height == 0 || c.height > 16384 {
+            p.push(format!("camera.height = {} must be in 1..=16384", c.height));
+        }
+        let pinhole = [("fx", c.fx), ("fy", c.fy), ("cx", c.cx), ("cy", c.cy)];
+        let given = pinhole.iter().filter(|(_, v)| v.is_some()).count();
+        match (c.hfov_deg, given) {
+            (Some(_), n) if n > 0 => p.push(
+                "camera.hfov_deg cannot be combined with camera.fx/fy/cx/cy: give one or the other"
+                    .into(),
+            ),
+            (Some(h), _) => {
+                if !(h.is_finite() && h > 1.0 && h < 179.0) {
+                    p.push(format!("camera.hfov_deg = {h} must be in (1, 179)"));
+                }
+            }
+            (None, 4) => {
+                for (k, v) in pinhole {
+                    let v = v.unwrap_or(0.0);
+                    if !v.is_finite() {
+                        p.push(format!("camera.{k} = {v} must be finite"));
+                    }
+                }
+                for k in ["fx", "fy"] {
+                    let v = if k == "fx" { c.fx } else { c.fy }.unwrap_or(0.0);
+                    if v.is_finite() && v <= 0.0 {
+                        p.push(format!("camera.{k} = {v} must be positive"));
+                    }
+                }
+            }
+            (None, _) => {
+                for (k, v) in pinhole {
+                    if v.is_none() {
+                        p.push(format!(
+                            "camera.{k} is missing (give fx, fy, cx, cy, or hfov_deg)"
+                        ));
+                    }
+                }
+            }
+        }
+        if let Some(d) = &c.distortion {
+            let n = d.coeffs.len();
+            match d.model.as_str() {
+                "opencv" if n == 4 || n == 5 => {}
+                "opencv" => p.push(format!(
+                    "camera.distortion.coeffs has {n} values; model \"opencv\" takes 4 or 5 (k1, k2, p1, p2[, k3])"
+                )),
+                "fisheye" if n == 4 => {}
+                "fisheye" => p.push(format!(
+                    "camera.distortion.coeffs has {n} values; model \"fisheye\" takes 4 (k1, k2, k3, k4)"
+                )),
+                m => p.push(format!(
+                    "camera.distortion.model = \"{m}\" is not known (use \"opencv\" or \"fisheye\")"
+                )),
+            }
+            if d.coeffs.iter().any(|v| !v.is_finite()) {
+                p.push("camera.distortion.coeffs must all be finite".into());
+            }
+        }
+        if let Some(h) = c.height_m {
+            if !(h.is_finite() && h > 0.05 && h < 50.0) {
+                p.push(format!("camera.height_m = {h} must be in (0.05, 50)"));
+            }
+        }
+        if !(c.pitch_deg.is_finite() && c.pitch_deg.abs() < 89.0) {
+            p.push(format!("camera.pitch_deg = {} must be in (-89, 89)", c.pitch_deg));
+        }
+        if !(c.roll_deg.is_finite() && c.roll_deg.abs() < 89.0) {
+            p.push(format!("camera.roll_deg = {} must be in (-89, 89)", c.roll_deg));
+        }
+
+        let t = &self.tracking;
+        unit(&mut p, "tracking.birth_score", t.birth_score);
+        unit(&mut p, "tracking.keep_score", t.keep_score);
+        unit(&mut p, "tracking.min_keypoint_conf", t.min_keypoint_conf);
+        range_u(&mut p, "tracking.birth_frames", t.birth_frames, 1, 1000);
+        range_u(&mut p, "tracking.death_frames", t.death_frames, 1, 100_000);
+        range_u(&mut p, "tracking.height_frames", t.height_frames, 1, 10_000);
+        if t.max_persons == 0 || t.max_persons > MAX_PERSONS {
+            p.push(format!(
+                "tracking.max_persons = {} must be in 1..={MAX_PERSONS}",
+                t.max_persons
+            ));
+        }
+        positive(&mut p, "tracking.gate", t.gate);
+        for (k, v) in [
+            ("tracking.default_height_m", t.default_height_m),
+            ("tracking.min_height_m", t.min_height_m),
+            ("tracking.max_height_m", t.max_height_m),
+        ] {
+            if !(v.is_finite() && (0.5..=2.6).contains(&v)) {
+                p.push(format!("{k} = {v} must be in [0.5, 2.6]"));
+            }
+        }
+        if t.min_height_m > t.max_height_m {
+            p.push("tracking.min_height_m must not exceed tracking.max_height_m".into());
+        } else if !(t.min_height_m..=t.max_height_m).contains(&t.default_height_m) {
+            p.push("tracking.default_height_m must lie within [min_height_m, max_height_m]".into());
+        }
+
+        let f = &self.fit;
+        range_u(&mut p, "fit.iterations", f.iterations, 1, MAX_ITERATIONS);
+        range_u(&mut p, "fit.birth_iterations", f.birth_iterations, 1, MAX_ITERATIONS);
+        positive(&mut p, "fit.sigma", f.sigma);
+        positive(&mut p, "fit.sigma_min_px", f.sigma_min_px);
+        for (k, v) in [
+            ("fit.w_limits", f.w_limits),
+            ("fit.w_accel", f.w_accel),
+            ("fit.w_pose", f.w_pose),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                p.push(format!("{k} = {v} must be a finite number >= 0"));
+            }
+        }
+        if f.solver != "gauss-newton" && f.solver != "gradient" {
+            p.push(format!(
+                "fit.solver = \"{}\" is not known (use \"gauss-newton\" or \"gradient\")",
+                f.solver
+            ));
+        }
+        p
+    }
+}
+
+fn unit(p: &mut Vec<String>, key: &str, v: f64) {
+    if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+        p.push(format!("{key} = {v} must be in [0, 1]"));
+    }
+}
+
+fn positive(p: &mut Vec<String>, key: &str, v: f64) {
+    if !(v.is_finite() && v > 0.0) {
+        p.push(format!("{key} = {v} must be a finite number > 0"));
+    }
+}
+
+fn range_u(p: &mut Vec<String>, key: &str, v: u32, lo: u32, hi: u32) {
+    if !(lo..=hi).contains(&v) {
+        p.push(format!("{key} = {v} must be in {lo}..={hi}"));
+    }
+}
+
+/// toml's messages span several lines with a source excerpt; keep them on one.
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && *l != "|")
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MIN: &str = "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
+
+    #[test]
+    fn camera_only_is_valid_with_defaults() {
+        let c = Config::from_toml(MIN, "t.toml").unwrap();
+        assert!(c.tracking.personalize_skeleton && c.tracking.localize_init);
+        assert_eq!(c.fit.iterations, 6);
+    }
+
+    #[test]
+    fn missing_camera_is_named() {
+        let e = Config::from_toml("[tracking]\n", "t.toml").unwrap_err().to_string();
+        assert!(e.contains("camera"), "{e}");
+    }
+
+    #[test]
+    fn unknown_key_is_named_with_line() {
+        let e = Config::from_toml(&format!("{MIN}bogus = 1\n"), "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bogus") && e.contains("line 8"), "{e}");
+        let e = Config::from_toml(&format!("{MIN}[fit]\nitters = 3\n"), "t.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("itters"), "{e}");
+    }
+
+    #[test]
+    fn every_problem_is_listed() {
+        let text = format!("{MIN}[fit]\niterations = 0\nsigma = -1\n[tracking]\nbirth_score = 2\n");
+        let e = Config::from_toml(&text, "t.toml").unwrap_err();
+        let ConfigError::Invalid { problems, .. } = e else {
+            panic!("{e}")
+        };
+        assert_eq!(problems.len(), 3, "{problems:?}");
+        assert!(problems.iter().any(|p| p.starts_with("fit.iterations")));
+        assert!(problems.iter().any(|p| p.starts_with("fit.sigma")));
+        assert!(problems.iter().any(|p| p.starts_with("tracking.birth_score")));
+    }
+
+    #[test]
+    fn hfov_and_pinhole_conflict_and_distortion_arity() {
+        let text = "[camera]\nwidth = 640\nheight = 480\nhfov_deg = 60\nfx = 500\n\
+                    distortion = { model = \"fisheye\", coeffs = [0.1] }\n";
+        let e = Config::from_toml(text, "t.toml").unwrap_err().to_string();
+        assert!(e.contains("camera.hfov_deg cannot be combined"), "{e}");
+        assert!(e.contains("camera.distortion.coeffs has 1"), "{e}");
+    }
+}

@@ -1,0 +1,7 @@
+//! mocapd: multi-person monocular 3D motion capture from 2D keypoints, after
+//! Elhayek et al., "Fully Automatic Multi-person Human Motion Capture for VR
+//! Applications". The library holds everything; `src/main.rs` is a thin CLI.
+
+pub mod camera;
+pub mod config;
+pub mod track;
