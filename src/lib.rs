@@ -2,6 +2,8 @@
 //! Elhayek et al., "Fully Automatic Multi-person Human Motion Capture for VR
 //! Applications". The library holds everything; `src/main.rs` is a thin CLI.
 
+pub mod body;
 pub mod camera;
+pub mod coco;
 pub mod config;
 pub mod track;
