@@ -6,4 +6,5 @@ pub mod body;
 pub mod camera;
 pub mod coco;
 pub mod config;
+pub mod formats;
 pub mod track;

@@ -16,9 +16,9 @@
 //!   cols [ gate ...   |    0     ]
 //! ```
 //!
-//! where forbidden pairs get an infinite cost that the shortest-path search
-//! simply never crosses (equivalent to any large finite value > gate: the
-//! dummy blocks always admit a finite perfect matching).
+//! where forbidden pairs cost +inf, which the shortest-path search never
+//! crosses (same as any large finite value: the dummy blocks always admit a
+//! finite perfect matching).
 
 /// Preallocated solver for gated one-to-one assignment.
 #[derive(Debug, Clone)]
@@ -75,8 +75,7 @@ impl Assigner {
     /// matching of minimum cost (the padding then uses a finite stand-in
     /// larger than the sum of all |costs|, which must itself be finite).
     ///
-    /// Allocation-free. Ties between equally cheap solutions are broken
-    /// arbitrarily but deterministically.
+    /// Allocation-free; ties are broken arbitrarily but deterministically.
     ///
     /// # Panics
     ///
@@ -88,7 +87,11 @@ impl Assigner {
             "Assigner::solve: {rows}x{cols} exceeds capacity {}",
             self.capacity
         );
-        assert_eq!(cost.len(), rows * cols, "Assigner::solve: cost.len() != rows * cols");
+        assert_eq!(
+            cost.len(),
+            rows * cols,
+            "Assigner::solve: cost.len() != rows * cols"
+        );
         self.last_rows = rows;
         self.last_cols = cols;
         self.row_out[..rows].fill(None);
@@ -101,13 +104,13 @@ impl Assigner {
             gate
         } else {
             // +inf: any pad > sum|c| makes one more match always worth it.
-            2.0 * cost.iter().filter(|c| c.is_finite()).map(|c| c.abs()).sum::<f64>() + 1.0
+            let abs_sum = cost.iter().filter(|c| c.is_finite()).map(|c| c.abs());
+            2.0 * abs_sum.sum::<f64>() + 1.0
         };
         if self.run(cost, rows, cols, gate, pad) {
-            let n = rows + cols;
-            for j in 1..=n {
+            for j in 1..=cols {
                 let i = self.p[j];
-                if i >= 1 && i - 1 < rows && j - 1 < cols {
+                if (1..=rows).contains(&i) {
                     self.row_out[i - 1] = Some(j - 1);
                     self.col_out[j - 1] = Some(i - 1);
                 }
@@ -134,14 +137,10 @@ impl Assigner {
         let n = rows + cols;
         let entry = |i: usize, j: usize| -> f64 {
             match (i < rows, j < cols) {
-                (true, true) => {
-                    let c = cost[i * cols + j];
-                    if c.is_finite() && c <= gate {
-                        c
-                    } else {
-                        f64::INFINITY
-                    }
-                }
+                (true, true) => match cost[i * cols + j] {
+                    c if c.is_finite() && c <= gate => c,
+                    _ => f64::INFINITY,
+                },
                 (true, false) | (false, true) => pad,
                 (false, false) => 0.0,
             }
@@ -191,13 +190,10 @@ impl Assigner {
                 }
             }
             // Augment along the alternating path back to the root.
-            loop {
+            while j0 != 0 {
                 let j1 = self.way[j0];
                 self.p[j0] = self.p[j1];
                 j0 = j1;
-                if j0 == 0 {
-                    break;
-                }
             }
         }
         true
@@ -245,14 +241,10 @@ mod tests {
         for i in 0..n {
             for j in 0..n {
                 m[(i, j)] = match (i < rows, j < cols) {
-                    (true, true) => {
-                        let c = cost[i * cols + j];
-                        if allowed(c, gate) {
-                            (c * SCALE).round() as i64
-                        } else {
-                            BIG
-                        }
-                    }
+                    (true, true) => match cost[i * cols + j] {
+                        c if allowed(c, gate) => (c * SCALE).round() as i64,
+                        _ => BIG,
+                    },
                     (false, false) => 0,
                     _ => g,
                 };
@@ -272,18 +264,10 @@ mod tests {
         assert_eq!(a.col_assignment(), &[Some(1), Some(0)]);
         // Greedy (row 0 takes its argmin, col 0) would cost 1.0 + 10.0.
         assert_eq!(check(&a, &cost, 2, 2, 20.0), 3_100_000);
-    }
-
-    #[test]
-    fn gate_prefers_leaving_unassigned() {
-        // Same matrix but gate 5: the 10.0 pair is forbidden.
-        let cost = [1.0, 2.0, 1.1, 10.0];
-        let mut a = Assigner::new(2);
+        // Gate 5: the 10.0 pair is forbidden, the cross is still best.
         assert_eq!(a.solve(&cost, 2, 2, 5.0), &[Some(1), Some(0)]);
         // Gate 1.5: only (0,0) and (1,0) allowed; a single match.
-        let r = a.solve(&cost, 2, 2, 1.5).to_vec();
-        assert_eq!(r.iter().filter(|x| x.is_some()).count(), 1);
-        assert_eq!(r, vec![Some(0), None]);
+        assert_eq!(a.solve(&cost, 2, 2, 1.5), &[Some(0), None]);
         assert_eq!(a.col_assignment(), &[Some(0), None]);
     }
 
@@ -313,7 +297,10 @@ mod tests {
                 tall[j * 2 + i] = wide[i * 5 + j];
             }
         }
-        assert_eq!(a.solve(&tall, 5, 2, 1.0), &[Some(1), Some(0), None, None, None]);
+        assert_eq!(
+            a.solve(&tall, 5, 2, 1.0),
+            &[Some(1), Some(0), None, None, None]
+        );
         assert_eq!(a.col_assignment(), &[Some(1), Some(0)]);
     }
 
@@ -376,7 +363,11 @@ mod tests {
             a.solve(cm, rows, cols, gate);
             let got = check(&a, cm, rows, cols, gate);
             if rows + cols > 0 {
-                assert_eq!(got, oracle(cm, rows, cols, gate), "{rows}x{cols} gate {gate}: {cm:?}");
+                assert_eq!(
+                    got,
+                    oracle(cm, rows, cols, gate),
+                    "{rows}x{cols} gate {gate}: {cm:?}"
+                );
             }
         }
     }

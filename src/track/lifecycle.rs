@@ -1,1 +1,412 @@
-//! placeholder
+//! Track lifecycle: an I/O-free, allocation-free state machine per track
+//! (Candidate -> Confirmed -> Deleted), the run-wide track id allocator, and
+//! the `Entered` / `Left` events handed to sinks.
+//!
+//! Rules:
+//! * A track is born as a Candidate from an unassigned detection scoring above
+//!   the birth threshold (checked by the tracker, not here).
+//! * A *hit* is a matched detection scoring `>= keep_score`; anything else (no
+//!   match, or a match below `keep_score`) is a *miss*.
+//! * A Candidate is confirmed after `birth_frames` consecutive hits, the birth
+//!   detection counting as hit 1; it gets its id and emits `Entered` then. A
+//!   Candidate that misses once is deleted silently (it was never reported).
+//! * A Confirmed track is deleted after `death_frames` consecutive misses and
+//!   emits `Left`; a hit resets the miss count.
+//! * `force_delete` deletes at once (e.g. the track left the image).
+//! * Deleted is terminal: further calls are no-ops returning no event.
+//!
+//! Ids are allocated at confirmation, not at birth, so candidates that die
+//! never consume an id and the ids seen by sinks are dense: 1, 2, 3, ...
+
+use crate::config::TrackingConfig;
+
+/// Where a track is in its life.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Not yet reported; `hits` consecutive hits so far (0 only between
+    /// [`Lifecycle::new_candidate`] and the birth detection's `on_hit`).
+    Candidate { hits: u32 },
+    /// Reported to sinks under `id`; `misses` consecutive misses so far.
+    Confirmed { id: u32, misses: u32 },
+    /// Terminal.
+    Deleted,
+}
+
+/// What sinks are told.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Event {
+    /// A track was confirmed and is reported from now on.
+    Entered { id: u32 },
+    /// A confirmed track was deleted.
+    Left { id: u32 },
+}
+
+/// Lifecycle thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LifecycleParams {
+    /// Consecutive hits needed to confirm a candidate (0 behaves as 1).
+    pub birth_frames: u32,
+    /// Consecutive misses that delete a confirmed track (0 behaves as 1).
+    pub death_frames: u32,
+    /// A matched detection scoring below this counts as a miss.
+    pub keep_score: f64,
+}
+
+impl From<&TrackingConfig> for LifecycleParams {
+    fn from(t: &TrackingConfig) -> Self {
+        LifecycleParams {
+            birth_frames: t.birth_frames,
+            death_frames: t.death_frames,
+            keep_score: t.keep_score,
+        }
+    }
+}
+
+/// Hands out track ids 1, 2, 3, ... never reusing one within a run.
+#[derive(Debug, Clone)]
+pub struct IdAllocator {
+    next: u32,
+}
+
+impl Default for IdAllocator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl IdAllocator {
+    /// The first id handed out is 1.
+    pub fn new() -> Self {
+        IdAllocator { next: 1 }
+    }
+
+    /// A fresh id, strictly greater than every previous one.
+    ///
+    /// # Panics
+    ///
+    /// After `u32::MAX` ids, rather than reusing one.
+    pub fn allocate(&mut self) -> u32 {
+        let id = self.next;
+        self.next = id.checked_add(1).expect("IdAllocator: track ids exhausted");
+        id
+    }
+
+    /// Number of ids handed out so far.
+    pub fn allocated(&self) -> u32 {
+        self.next - 1
+    }
+}
+
+/// The lifecycle of one track.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Lifecycle {
+    phase: Phase,
+    frames: u32,
+}
+
+impl Lifecycle {
+    /// A fresh Candidate with no hits yet. The tracker must feed the birth
+    /// detection to [`Lifecycle::on_hit`] in the birth frame (it counts as
+    /// hit 1, so `birth_frames <= 1` confirms right there); [`Lifecycle::spawn`]
+    /// does both at once.
+    pub fn new_candidate() -> Lifecycle {
+        Lifecycle {
+            phase: Phase::Candidate { hits: 0 },
+            frames: 0,
+        }
+    }
+
+    /// `new_candidate` followed by `on_hit(score, ..)` for the birth detection.
+    pub fn spawn(
+        score: f64,
+        p: &LifecycleParams,
+        ids: &mut IdAllocator,
+    ) -> (Lifecycle, Option<Event>) {
+        let mut lc = Lifecycle::new_candidate();
+        let ev = lc.on_hit(score, p, ids);
+        (lc, ev)
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The id, only while Confirmed (candidates have none; a deleted track's
+    /// id was carried by its `Left` event).
+    pub fn id(&self) -> Option<u32> {
+        match self.phase {
+            Phase::Confirmed { id, .. } => Some(id),
+            _ => None,
+        }
+    }
+
+    pub fn is_candidate(&self) -> bool {
+        matches!(self.phase, Phase::Candidate { .. })
+    }
+
+    pub fn is_confirmed(&self) -> bool {
+        matches!(self.phase, Phase::Confirmed { .. })
+    }
+
+    pub fn is_deleted(&self) -> bool {
+        self.phase == Phase::Deleted
+    }
+
+    /// Frame steps (`on_hit` / `on_miss`) applied since creation, the birth
+    /// frame's included and the deleting step included; frozen once deleted.
+    pub fn frames_since_birth(&self) -> u32 {
+        self.frames
+    }
+
+    /// This frame the track was matched to a detection scoring `score`. A
+    /// score below `keep_score` (or NaN) is handled exactly as [`Lifecycle::on_miss`].
+    /// Returns `Entered` on confirmation, `Left` if the low score deleted a
+    /// confirmed track.
+    pub fn on_hit(
+        &mut self,
+        score: f64,
+        p: &LifecycleParams,
+        ids: &mut IdAllocator,
+    ) -> Option<Event> {
+        if score.is_nan() || score < p.keep_score {
+            return self.on_miss(p);
+        }
+        if self.is_deleted() {
+            return None;
+        }
+        self.frames = self.frames.saturating_add(1);
+        match self.phase {
+            Phase::Deleted => None,
+            Phase::Candidate { hits } => {
+                let hits = hits.saturating_add(1);
+                if hits >= p.birth_frames.max(1) {
+                    let id = ids.allocate();
+                    self.phase = Phase::Confirmed { id, misses: 0 };
+                    Some(Event::Entered { id })
+                } else {
+                    self.phase = Phase::Candidate { hits };
+                    None
+                }
+            }
+            Phase::Confirmed { id, .. } => {
+                self.phase = Phase::Confirmed { id, misses: 0 };
+                None
+            }
+        }
+    }
+
+    /// This frame the track got no matched detection. Deletes a candidate
+    /// silently; returns `Left` when a confirmed track reaches `death_frames`
+    /// consecutive misses.
+    pub fn on_miss(&mut self, p: &LifecycleParams) -> Option<Event> {
+        if self.is_deleted() {
+            return None;
+        }
+        self.frames = self.frames.saturating_add(1);
+        match self.phase {
+            Phase::Deleted => None,
+            Phase::Candidate { .. } => {
+                self.phase = Phase::Deleted;
+                None
+            }
+            Phase::Confirmed { id, misses } => {
+                let misses = misses.saturating_add(1);
+                if misses >= p.death_frames.max(1) {
+                    self.phase = Phase::Deleted;
+                    Some(Event::Left { id })
+                } else {
+                    self.phase = Phase::Confirmed { id, misses };
+                    None
+                }
+            }
+        }
+    }
+
+    /// Deletes now: `Left` for a confirmed track, nothing for a candidate or
+    /// an already deleted track. Does not count as a frame step.
+    pub fn force_delete(&mut self) -> Option<Event> {
+        let ev = match self.phase {
+            Phase::Confirmed { id, .. } => Some(Event::Left { id }),
+            _ => None,
+        };
+        self.phase = Phase::Deleted;
+        ev
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(birth: u32, death: u32) -> LifecycleParams {
+        LifecycleParams {
+            birth_frames: birth,
+            death_frames: death,
+            keep_score: 0.3,
+        }
+    }
+
+    /// A confirmed track (birth_frames = 1) and its id.
+    fn confirmed(p: &LifecycleParams, ids: &mut IdAllocator) -> (Lifecycle, u32) {
+        let (lc, ev) = Lifecycle::spawn(
+            0.9,
+            &LifecycleParams {
+                birth_frames: 1,
+                ..*p
+            },
+            ids,
+        );
+        match ev {
+            Some(Event::Entered { id }) => (lc, id),
+            other => panic!("expected Entered, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn birth_after_exactly_n_hits() {
+        for n in 1..=6 {
+            let p = params(n, 5);
+            let mut ids = IdAllocator::new();
+            let mut lc = Lifecycle::new_candidate();
+            assert_eq!(lc.phase(), Phase::Candidate { hits: 0 });
+            for k in 1..n {
+                assert_eq!(lc.on_hit(0.8, &p, &mut ids), None);
+                assert_eq!(lc.phase(), Phase::Candidate { hits: k });
+                assert_eq!(lc.id(), None);
+                assert!(lc.is_candidate() && !lc.is_confirmed());
+            }
+            assert_eq!(lc.on_hit(0.3, &p, &mut ids), Some(Event::Entered { id: 1 }));
+            assert_eq!(lc.phase(), Phase::Confirmed { id: 1, misses: 0 });
+            assert_eq!(lc.id(), Some(1));
+            assert_eq!(lc.frames_since_birth(), n);
+        }
+    }
+
+    #[test]
+    fn birth_frames_one_confirms_on_spawn() {
+        let mut ids = IdAllocator::new();
+        let (lc, ev) = Lifecycle::spawn(0.9, &params(1, 3), &mut ids);
+        assert_eq!(ev, Some(Event::Entered { id: 1 }));
+        assert!(lc.is_confirmed());
+        let (lc, ev) = Lifecycle::spawn(0.9, &params(0, 3), &mut ids);
+        assert_eq!(ev, Some(Event::Entered { id: 2 }));
+        assert!(lc.is_confirmed());
+    }
+
+    #[test]
+    fn candidate_miss_deletes_silently_without_id() {
+        let p = params(3, 5);
+        let mut ids = IdAllocator::new();
+        let (mut lc, ev) = Lifecycle::spawn(0.9, &p, &mut ids);
+        assert_eq!(ev, None);
+        assert_eq!(lc.on_hit(0.9, &p, &mut ids), None);
+        assert_eq!(lc.on_miss(&p), None);
+        assert!(lc.is_deleted());
+        assert_eq!(ids.allocated(), 0);
+        assert_eq!(lc.frames_since_birth(), 3);
+    }
+
+    #[test]
+    fn low_score_hit_counts_as_miss() {
+        let p = params(2, 2);
+        let mut ids = IdAllocator::new();
+        let (mut cand, _) = Lifecycle::spawn(0.9, &p, &mut ids);
+        assert_eq!(cand.on_hit(0.29, &p, &mut ids), None);
+        assert!(cand.is_deleted());
+        let (mut cand, _) = Lifecycle::spawn(0.9, &p, &mut ids);
+        assert_eq!(cand.on_hit(f64::NAN, &p, &mut ids), None);
+        assert!(cand.is_deleted());
+        // A low-score birth detection kills the candidate at once.
+        let (cand, ev) = Lifecycle::spawn(0.1, &p, &mut ids);
+        assert_eq!((cand.is_deleted(), ev), (true, None));
+
+        let (mut lc, id) = confirmed(&p, &mut ids);
+        assert_eq!(lc.on_hit(0.1, &p, &mut ids), None);
+        assert_eq!(lc.phase(), Phase::Confirmed { id, misses: 1 });
+        assert_eq!(lc.on_hit(0.1, &p, &mut ids), Some(Event::Left { id }));
+        assert!(lc.is_deleted());
+    }
+
+    #[test]
+    fn death_after_exactly_m_misses_and_hit_resets() {
+        for m in 1..=6 {
+            let p = params(1, m);
+            let mut ids = IdAllocator::new();
+            let (mut lc, id) = confirmed(&p, &mut ids);
+            // Almost dying, then a hit resets the count.
+            for k in 1..m {
+                assert_eq!(lc.on_miss(&p), None);
+                assert_eq!(lc.phase(), Phase::Confirmed { id, misses: k });
+            }
+            assert_eq!(lc.on_hit(0.5, &p, &mut ids), None);
+            assert_eq!(lc.phase(), Phase::Confirmed { id, misses: 0 });
+            for _ in 1..m {
+                assert_eq!(lc.on_miss(&p), None);
+                assert!(lc.is_confirmed());
+            }
+            assert_eq!(lc.on_miss(&p), Some(Event::Left { id }));
+            assert!(lc.is_deleted());
+            assert_eq!(lc.id(), None);
+            assert_eq!(lc.frames_since_birth(), 2 * m + 1);
+        }
+    }
+
+    #[test]
+    fn force_delete() {
+        let p = params(3, 4);
+        let mut ids = IdAllocator::new();
+        let (mut cand, _) = Lifecycle::spawn(0.9, &p, &mut ids);
+        assert_eq!(cand.force_delete(), None);
+        assert!(cand.is_deleted());
+        let (mut lc, id) = confirmed(&p, &mut ids);
+        lc.on_miss(&p);
+        assert_eq!(lc.force_delete(), Some(Event::Left { id }));
+        assert!(lc.is_deleted());
+        assert_eq!(lc.force_delete(), None);
+    }
+
+    #[test]
+    fn deleted_is_terminal() {
+        let p = params(1, 1);
+        let mut ids = IdAllocator::new();
+        let (mut lc, id) = confirmed(&p, &mut ids);
+        assert_eq!(lc.on_miss(&p), Some(Event::Left { id }));
+        let frozen = lc;
+        for _ in 0..5 {
+            assert_eq!(lc.on_hit(0.9, &p, &mut ids), None);
+            assert_eq!(lc.on_hit(0.0, &p, &mut ids), None);
+            assert_eq!(lc.on_miss(&p), None);
+            assert_eq!(lc.force_delete(), None);
+        }
+        assert_eq!(lc, frozen);
+        assert_eq!(lc.phase(), Phase::Deleted);
+        assert_eq!(ids.allocated(), 1, "a deleted track must not take ids");
+    }
+
+    #[test]
+    fn ids_strictly_increase_never_reused() {
+        let p = params(2, 1);
+        let mut ids = IdAllocator::new();
+        let mut last = 0u32;
+        let mut entered = 0u32;
+        for t in 0..1000u32 {
+            let (mut lc, ev) = Lifecycle::spawn(0.9, &p, &mut ids);
+            assert_eq!(ev, None);
+            if t % 3 == 0 {
+                // Dies as a candidate: consumes no id.
+                assert_eq!(lc.on_miss(&p), None);
+                continue;
+            }
+            let Some(Event::Entered { id }) = lc.on_hit(0.9, &p, &mut ids) else {
+                panic!("expected confirmation");
+            };
+            assert!(id > last, "id {id} after {last}");
+            last = id;
+            entered += 1;
+            assert_eq!(lc.on_miss(&p), Some(Event::Left { id }));
+        }
+        assert_eq!(last, entered);
+        assert_eq!(ids.allocated(), entered);
+        assert_eq!(IdAllocator::default().allocate(), 1);
+    }
+}
