@@ -6,5 +6,6 @@ pub mod body;
 pub mod camera;
 pub mod coco;
 pub mod config;
+pub mod fit;
 pub mod formats;
 pub mod track;

@@ -246,20 +246,13 @@ mod tests {
         }
     }
 
-    /// A confirmed track (birth_frames = 1) and its id.
-    fn confirmed(p: &LifecycleParams, ids: &mut IdAllocator) -> (Lifecycle, u32) {
-        let (lc, ev) = Lifecycle::spawn(
-            0.9,
-            &LifecycleParams {
-                birth_frames: 1,
-                ..*p
-            },
-            ids,
-        );
-        match ev {
-            Some(Event::Entered { id }) => (lc, id),
-            other => panic!("expected Entered, got {other:?}"),
-        }
+    /// A freshly confirmed track and its id.
+    fn confirmed(ids: &mut IdAllocator) -> (Lifecycle, u32) {
+        let (lc, ev) = Lifecycle::spawn(0.9, &params(1, 1), ids);
+        let Some(Event::Entered { id }) = ev else {
+            panic!("expected Entered, got {ev:?}");
+        };
+        (lc, id)
     }
 
     #[test]
@@ -320,7 +313,7 @@ mod tests {
         let (cand, ev) = Lifecycle::spawn(0.1, &p, &mut ids);
         assert_eq!((cand.is_deleted(), ev), (true, None));
 
-        let (mut lc, id) = confirmed(&p, &mut ids);
+        let (mut lc, id) = confirmed(&mut ids);
         assert_eq!(lc.on_hit(0.1, &p, &mut ids), None);
         assert_eq!(lc.phase(), Phase::Confirmed { id, misses: 1 });
         assert_eq!(lc.on_hit(0.1, &p, &mut ids), Some(Event::Left { id }));
@@ -332,7 +325,7 @@ mod tests {
         for m in 1..=6 {
             let p = params(1, m);
             let mut ids = IdAllocator::new();
-            let (mut lc, id) = confirmed(&p, &mut ids);
+            let (mut lc, id) = confirmed(&mut ids);
             // Almost dying, then a hit resets the count.
             for k in 1..m {
                 assert_eq!(lc.on_miss(&p), None);
@@ -358,7 +351,7 @@ mod tests {
         let (mut cand, _) = Lifecycle::spawn(0.9, &p, &mut ids);
         assert_eq!(cand.force_delete(), None);
         assert!(cand.is_deleted());
-        let (mut lc, id) = confirmed(&p, &mut ids);
+        let (mut lc, id) = confirmed(&mut ids);
         lc.on_miss(&p);
         assert_eq!(lc.force_delete(), Some(Event::Left { id }));
         assert!(lc.is_deleted());
@@ -369,7 +362,7 @@ mod tests {
     fn deleted_is_terminal() {
         let p = params(1, 1);
         let mut ids = IdAllocator::new();
-        let (mut lc, id) = confirmed(&p, &mut ids);
+        let (mut lc, id) = confirmed(&mut ids);
         assert_eq!(lc.on_miss(&p), Some(Event::Left { id }));
         let frozen = lc;
         for _ in 0..5 {

@@ -1,0 +1,262 @@
+//! The fitting energy of one person (paper eq. 1 and 5), written as a cost to
+//! minimise, with its Gauss-Newton normal equations:
+//!
+//! E(q) = sum_k c_k (1 - exp(-|proj(site_k(q)) - j_k|^2 / sigma^2))   (fit, eq. 5)
+//!      + w_L sum_d (s_L * violation_d)^2                                (joint limits)
+//!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration)
+//!      + w_P sum_d (q_d - neutral_d)^2                                  (pose prior)
+//!
+//! Maximising the paper's E_fit - w_L E_L - w_A E_A is minimising this. The
+//! Gaussian-kernel term is the Welsch robust loss; its Gauss-Newton form is
+//! iteratively reweighted least squares with weight c_k exp(-r^2/sigma^2) /
+//! sigma^2 per keypoint. `q_pred` is the constant-velocity prediction
+//! 2 q[t-1] - q[t-2], so (q - q_pred) is the parameters' acceleration.
+
+use crate::body::skeleton::{dof, is_articulated, LIMITS};
+use crate::body::{Pose, Skeleton, NUM_DOFS};
+use crate::camera::Camera;
+use crate::coco::NUM_KEYPOINTS;
+use glam::DVec2;
+use nalgebra::{SMatrix, SVector};
+
+pub type Mat = SMatrix<f64, NUM_DOFS, NUM_DOFS>;
+pub type Vector = SVector<f64, NUM_DOFS>;
+
+/// Stiffness of the joint-limit penalty per radian of violation.
+const LIMIT_SCALE: f64 = 30.0;
+/// Acceleration scale of a translation DOF per metre (rotations: per radian).
+const TRANSLATION_SCALE: f64 = 10.0;
+
+/// One person's 2D evidence in ideal (undistorted) pixels.
+#[derive(Debug, Clone, Copy)]
+pub struct Observation {
+    pub uv: [DVec2; NUM_KEYPOINTS],
+    /// Confidence per keypoint; 0 = not seen.
+    pub conf: [f64; NUM_KEYPOINTS],
+}
+
+impl Default for Observation {
+    fn default() -> Self {
+        Observation {
+            uv: [DVec2::ZERO; NUM_KEYPOINTS],
+            conf: [0.0; NUM_KEYPOINTS],
+        }
+    }
+}
+
+/// Weights of one fit (validated config values, plus the kernel width).
+#[derive(Debug, Clone, Copy)]
+pub struct Weights {
+    pub sigma_px: f64,
+    pub w_limits: f64,
+    pub w_accel: f64,
+    pub w_pose: f64,
+}
+
+/// The neutral standing posture the pose prior pulls towards.
+pub fn neutral(d: usize) -> f64 {
+    match d {
+        dof::L_ELBOW | dof::R_ELBOW => -0.25,
+        dof::L_KNEE | dof::R_KNEE => 0.1,
+        _ => 0.0,
+    }
+}
+
+fn accel_scale(d: usize) -> f64 {
+    if d <= dof::TZ {
+        TRANSLATION_SCALE
+    } else {
+        1.0
+    }
+}
+
+fn violation(d: usize, v: f64) -> f64 {
+    let (lo, hi) = LIMITS[d];
+    if v < lo {
+        v - lo
+    } else if v > hi {
+        v - hi
+    } else {
+        0.0
+    }
+}
+
+/// Everything the energy needs besides the parameters.
+pub struct Problem<'a> {
+    pub skel: &'a Skeleton,
+    pub cam: &'a Camera,
+    pub obs: &'a Observation,
+    pub q_pred: &'a [f64; NUM_DOFS],
+    /// false for a new track: no acceleration term yet.
+    pub use_accel: bool,
+    pub w: Weights,
+}
+
+impl Problem<'_> {
+    /// Energy of `q`, whose forward kinematics is `pose`.
+    pub fn energy(&self, q: &[f64; NUM_DOFS], pose: &Pose) -> f64 {
+        let inv_s2 = 1.0 / (self.w.sigma_px * self.w.sigma_px);
+        let mut e = 0.0;
+        for k in 0..NUM_KEYPOINTS {
+            let c = self.obs.conf[k];
+            if c <= 0.0 {
+                continue;
+            }
+            let p = self.skel.site(pose, k);
+            if p.z <= 1e-3 {
+                e += c;
+                continue;
+            }
+            let r2 = (self.cam.project(p) - self.obs.uv[k]).length_squared();
+            e += c * (1.0 - (-r2 * inv_s2).exp());
+        }
+        e + self.prior_energy(q)
+    }
+
+    fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
+        let mut e = 0.0;
+        for d in 0..NUM_DOFS {
+            let v = violation(d, q[d]) * LIMIT_SCALE;
+            e += self.w.w_limits * v * v;
+            if self.use_accel {
+                let a = (q[d] - self.q_pred[d]) * accel_scale(d);
+                e += self.w.w_accel * a * a;
+            }
+            if is_articulated(d) {
+                let p = q[d] - neutral(d);
+                e += self.w.w_pose * p * p;
+            }
+        }
+        e
+    }
+
+    /// Gauss-Newton normal equations at `q` (FK `pose`): `h` ~ Hessian / 2,
+    /// `g` = gradient / 2 of the energy, so the step solves h * delta = -g.
+    pub fn normal_equations(&self, q: &[f64; NUM_DOFS], pose: &Pose, h: &mut Mat, g: &mut Vector) {
+        h.fill(0.0);
+        g.fill(0.0);
+        let inv_s2 = 1.0 / (self.w.sigma_px * self.w.sigma_px);
+        let mut ju = [0.0; NUM_DOFS];
+        let mut jv = [0.0; NUM_DOFS];
+        let mut active = [0usize; NUM_DOFS];
+        for k in 0..NUM_KEYPOINTS {
+            let c = self.obs.conf[k];
+            if c <= 0.0 {
+                continue;
+            }
+            let p = self.skel.site(pose, k);
+            if p.z <= 1e-3 {
+                continue;
+            }
+            let (uv, [du, dv]) = self.cam.project_jacobian(p);
+            let r = uv - self.obs.uv[k];
+            let wgt = c * (-r.length_squared() * inv_s2).exp() * inv_s2;
+            if wgt < 1e-12 {
+                continue;
+            }
+            let mask = self.skel.dof_mask[self.skel.site_node[k]];
+            let mut n = 0;
+            for d in 0..NUM_DOFS {
+                if mask & (1 << d) != 0 {
+                    let dp = self.skel.site_derivative(pose, k, d);
+                    ju[d] = du.dot(dp);
+                    jv[d] = dv.dot(dp);
+                    active[n] = d;
+                    n += 1;
+                }
+            }
+            for (i, &a) in active[..n].iter().enumerate() {
+                g[a] += wgt * (ju[a] * r.x + jv[a] * r.y);
+                for &b in &active[i..n] {
+                    let v = wgt * (ju[a] * ju[b] + jv[a] * jv[b]);
+                    h[(a, b)] += v;
+                }
+            }
+        }
+        // Mirror the upper triangle filled above.
+        for a in 0..NUM_DOFS {
+            for b in a + 1..NUM_DOFS {
+                h[(b, a)] = h[(a, b)];
+            }
+        }
+        for d in 0..NUM_DOFS {
+            let viol = violation(d, q[d]);
+            if viol != 0.0 {
+                let s2 = self.w.w_limits * LIMIT_SCALE * LIMIT_SCALE;
+                h[(d, d)] += s2;
+                g[d] += s2 * viol;
+            }
+            if self.use_accel {
+                let s2 = self.w.w_accel * accel_scale(d) * accel_scale(d);
+                h[(d, d)] += s2;
+                g[d] += s2 * (q[d] - self.q_pred[d]);
+            }
+            if is_articulated(d) {
+                h[(d, d)] += self.w.w_pose;
+                g[d] += self.w.w_pose * (q[d] - neutral(d));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::BodyDims;
+
+    #[test]
+    fn gradient_matches_finite_differences_of_the_energy() {
+        let skel = Skeleton::new(BodyDims::from_stature(1.7));
+        let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let mut q = [0.0; NUM_DOFS];
+        for (i, v) in q.iter_mut().enumerate() {
+            *v = ((i * 13 % 9) as f64 - 4.0) * 0.1;
+        }
+        q[dof::TZ] = 4.0;
+        q[dof::L_KNEE] = -0.1; // violates its limit
+        q[dof::R_ELBOW] = -0.3; // away from the kink at its limit
+        let mut pose = Pose::default();
+        skel.forward(&q, &mut pose);
+        let mut obs = Observation::default();
+        for k in 0..NUM_KEYPOINTS {
+            obs.uv[k] = cam.project(skel.site(&pose, k)) + DVec2::new(7.0 * (k as f64).sin(), 5.0);
+            obs.conf[k] = 0.5 + 0.02 * k as f64;
+        }
+        let q_pred = q.map(|v| v + 0.03);
+        let p = Problem {
+            skel: &skel,
+            cam: &cam,
+            obs: &obs,
+            q_pred: &q_pred,
+            use_accel: true,
+            w: Weights {
+                sigma_px: 20.0,
+                w_limits: 0.1,
+                w_accel: 0.05,
+                w_pose: 0.01,
+            },
+        };
+        let (mut h, mut g) = (Mat::zeros(), Vector::zeros());
+        p.normal_equations(&q, &pose, &mut h, &mut g);
+        let mut tmp = Pose::default();
+        let step = 1e-6;
+        for d in 0..NUM_DOFS {
+            let (mut a, mut b) = (q, q);
+            a[d] += step;
+            b[d] -= step;
+            skel.forward(&a, &mut tmp);
+            let ea = p.energy(&a, &tmp);
+            skel.forward(&b, &mut tmp);
+            let eb = p.energy(&b, &tmp);
+            let fd = (ea - eb) / (2.0 * step) / 2.0;
+            assert!(
+                (fd - g[d]).abs() < 1e-5 * (1.0 + fd.abs()),
+                "dof {d}: fd {fd} vs {}",
+                g[d]
+            );
+        }
+        // h is symmetric positive semi-definite.
+        assert!((h - h.transpose()).abs().max() < 1e-12);
+        assert!(h.symmetric_eigenvalues().min() > -1e-9);
+    }
+}

@@ -1,0 +1,240 @@
+//! The fixed-iteration solvers of the fitting energy: Levenberg-Marquardt on
+//! the Gauss-Newton normal equations (ours), and plain gradient descent on the
+//! same energy (the paper's optimiser, kept as the baseline of the benches).
+//!
+//! Design: both run exactly `iterations` steps so frame time is bounded; an
+//! LM step that raises the energy is rejected and the damping raised, so the
+//! energy never increases. All state lives in `Workspace`, allocated once.
+
+use super::energy::{Mat, Problem, Vector};
+use crate::body::{Pose, NUM_DOFS};
+
+/// Which optimiser a fit uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Solver {
+    GaussNewton,
+    Gradient,
+}
+
+/// Scratch state reused across fits: no allocation per frame.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    pub pose: Pose,
+    trial: Pose,
+    h: Mat,
+    g: Vector,
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Workspace {
+            pose: Pose::default(),
+            trial: Pose::default(),
+            h: Mat::zeros(),
+            g: Vector::zeros(),
+        }
+    }
+}
+
+/// Result of one fit.
+#[derive(Debug, Clone, Copy)]
+pub struct FitStats {
+    pub energy_before: f64,
+    pub energy_after: f64,
+}
+
+/// Minimises `prob`'s energy from `q` in place; leaves the FK of the result in
+/// `ws.pose`.
+pub fn fit(
+    prob: &Problem,
+    q: &mut [f64; NUM_DOFS],
+    iterations: u32,
+    solver: Solver,
+    ws: &mut Workspace,
+) -> FitStats {
+    prob.skel.forward(q, &mut ws.pose);
+    let e0 = prob.energy(q, &ws.pose);
+    let e = match solver {
+        Solver::GaussNewton => levenberg_marquardt(prob, q, iterations, ws, e0),
+        Solver::Gradient => gradient_descent(prob, q, iterations, ws, e0),
+    };
+    FitStats {
+        energy_before: e0,
+        energy_after: e,
+    }
+}
+
+fn levenberg_marquardt(
+    prob: &Problem,
+    q: &mut [f64; NUM_DOFS],
+    iterations: u32,
+    ws: &mut Workspace,
+    mut e: f64,
+) -> f64 {
+    let mut lambda = 1e-3;
+    for _ in 0..iterations {
+        prob.normal_equations(q, &ws.pose, &mut ws.h, &mut ws.g);
+        let mut a = ws.h;
+        for d in 0..NUM_DOFS {
+            a[(d, d)] += lambda * ws.h[(d, d)] + 1e-9;
+        }
+        let Some(chol) = a.cholesky() else {
+            lambda *= 10.0;
+            continue;
+        };
+        let step = chol.solve(&(-ws.g));
+        let mut trial = *q;
+        for d in 0..NUM_DOFS {
+            trial[d] += step[d];
+        }
+        prob.skel.forward(&trial, &mut ws.trial);
+        let et = prob.energy(&trial, &ws.trial);
+        if et < e {
+            *q = trial;
+            e = et;
+            std::mem::swap(&mut ws.pose, &mut ws.trial);
+            lambda = (lambda / 3.0).max(1e-7);
+        } else {
+            lambda = (lambda * 4.0).min(1e7);
+        }
+    }
+    e
+}
+
+/// Plain gradient descent with a step adapted by success/failure (a fixed
+/// step diverges or stalls across the range of depths and kernel widths).
+/// The step is in parameter units; translations get a tenth of it.
+fn gradient_descent(
+    prob: &Problem,
+    q: &mut [f64; NUM_DOFS],
+    iterations: u32,
+    ws: &mut Workspace,
+    mut e: f64,
+) -> f64 {
+    let mut step = 0.02;
+    for _ in 0..iterations {
+        prob.normal_equations(q, &ws.pose, &mut ws.h, &mut ws.g);
+        let norm = ws.g.norm();
+        if norm < 1e-15 {
+            break;
+        }
+        let mut trial = *q;
+        for d in 0..NUM_DOFS {
+            let s = if d < 3 { step * 0.1 } else { step };
+            trial[d] -= s * ws.g[d] / norm;
+        }
+        prob.skel.forward(&trial, &mut ws.trial);
+        let et = prob.energy(&trial, &ws.trial);
+        if et < e {
+            *q = trial;
+            e = et;
+            std::mem::swap(&mut ws.pose, &mut ws.trial);
+            step *= 1.2;
+        } else {
+            step *= 0.5;
+        }
+    }
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::skeleton::dof;
+    use crate::body::{BodyDims, Skeleton};
+    use crate::camera::Camera;
+    use crate::coco::NUM_KEYPOINTS;
+    use crate::fit::energy::{Observation, Weights};
+
+    fn setup() -> (Skeleton, Camera, [f64; NUM_DOFS], Observation) {
+        let skel = Skeleton::new(BodyDims::from_stature(1.8));
+        let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let mut truth = [0.0; NUM_DOFS];
+        truth[dof::TX] = 0.3;
+        truth[dof::TZ] = 4.0;
+        truth[dof::YAW] = 0.4;
+        truth[dof::L_SHOULDER + 1] = -0.8;
+        truth[dof::L_ELBOW] = -0.9;
+        truth[dof::R_HIP] = -0.4;
+        truth[dof::R_KNEE] = 0.7;
+        let mut pose = Pose::default();
+        skel.forward(&truth, &mut pose);
+        let mut obs = Observation::default();
+        for k in 0..NUM_KEYPOINTS {
+            obs.uv[k] = cam.project(skel.site(&pose, k));
+            obs.conf[k] = 0.9;
+        }
+        (skel, cam, truth, obs)
+    }
+
+    fn mean_error(skel: &Skeleton, a: &[f64; NUM_DOFS], b: &[f64; NUM_DOFS]) -> f64 {
+        let (mut pa, mut pb) = (Pose::default(), Pose::default());
+        skel.forward(a, &mut pa);
+        skel.forward(b, &mut pb);
+        (0..NUM_KEYPOINTS)
+            .map(|k| skel.site(&pa, k).distance(skel.site(&pb, k)))
+            .sum::<f64>()
+            / NUM_KEYPOINTS as f64
+    }
+
+    #[test]
+    fn lm_recovers_a_perturbed_pose_and_never_raises_the_energy() {
+        let (skel, cam, truth, obs) = setup();
+        let w = Weights {
+            sigma_px: 40.0,
+            w_limits: 0.1,
+            w_accel: 0.05,
+            w_pose: 0.001,
+        };
+        let prob = Problem {
+            skel: &skel,
+            cam: &cam,
+            obs: &obs,
+            q_pred: &truth,
+            use_accel: false,
+            w,
+        };
+        let mut q = truth;
+        q[dof::TX] += 0.1;
+        q[dof::TZ] += 0.3;
+        q[dof::L_ELBOW] += 0.4;
+        q[dof::R_KNEE] -= 0.3;
+        let before = mean_error(&skel, &q, &truth);
+        let mut ws = Workspace::default();
+        let st = fit(&prob, &mut q, 15, Solver::GaussNewton, &mut ws);
+        let after = mean_error(&skel, &q, &truth);
+        assert!(st.energy_after <= st.energy_before);
+        assert!(
+            before > 0.1 && after < 0.02,
+            "mean 3D error {before} -> {after} m"
+        );
+    }
+
+    #[test]
+    fn gradient_descent_improves_but_lm_is_better_at_equal_iterations() {
+        let (skel, cam, truth, obs) = setup();
+        let w = Weights {
+            sigma_px: 40.0,
+            w_limits: 0.1,
+            w_accel: 0.05,
+            w_pose: 0.001,
+        };
+        let prob = Problem {
+            skel: &skel,
+            cam: &cam,
+            obs: &obs,
+            q_pred: &truth,
+            use_accel: false,
+            w,
+        };
+        let mut start = truth;
+        start[dof::TX] += 0.05;
+        start[dof::L_ELBOW] += 0.3;
+        let mut ws = Workspace::default();
+        let (mut qg, mut ql) = (start, start);
+        let sg = fit(&prob, &mut qg, 10, Solver::Gradient, &mut ws);
+        let sl = fit(&prob, &mut ql, 10, Solver::GaussNewton, &mut ws);
+        assert!(sg.energy_after < sg.energy_before);
+        assert!(sl.energy_after < sg.energy_after, "{sl:?} vs {sg:?}");
+    }
+}
