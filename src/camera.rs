@@ -64,31 +64,22 @@ impl Camera {
     pub fn from_config(c: &CameraConfig) -> Camera {
         let (w, h) = (c.width as f64, c.height as f64);
         // Validated: either hfov_deg or all four of fx, fy, cx, cy.
-        let f = c
-            .hfov_deg
-            .map_or(w, |hfov| (w / 2.0) / (hfov.to_radians() / 2.0).tan());
+        let f = (w / 2.0) / (c.hfov_deg.unwrap_or(90.0).to_radians() / 2.0).tan();
         let (fx, fy) = (c.fx.unwrap_or(f), c.fy.unwrap_or(f));
         let (cx, cy) = (c.cx.unwrap_or(w / 2.0), c.cy.unwrap_or(h / 2.0));
-        let distortion = match &c.distortion {
-            None => Distortion::None,
-            Some(d) => {
-                let k = |i: usize| d.coeffs.get(i).copied().unwrap_or(0.0);
-                match d.model.as_str() {
-                    "opencv" => Distortion::opencv([k(0), k(1), k(2), k(3), k(4)]),
-                    "fisheye" => Distortion::fisheye([k(0), k(1), k(2), k(3)]),
-                    _ => Distortion::None,
-                }
-            }
-        };
-        let floor = c
-            .height_m
-            .map(|hm| Floor::from_mounting(hm, c.pitch_deg, c.roll_deg));
-        let pinhole = Camera::pinhole(c.width, c.height, fx, fy, cx, cy);
-        Camera {
-            distortion,
-            floor,
-            ..pinhole
+        let mut cam = Camera::pinhole(c.width, c.height, fx, fy, cx, cy);
+        if let Some(d) = &c.distortion {
+            // Missing trailing coefficients (opencv k3) are zero.
+            let k: [f64; 5] = std::array::from_fn(|i| d.coeffs.get(i).copied().unwrap_or(0.0));
+            cam.distortion = match d.model.as_str() {
+                "opencv" => Distortion::opencv(k),
+                "fisheye" => Distortion::fisheye([k[0], k[1], k[2], k[3]]),
+                _ => Distortion::None,
+            };
         }
+        let (pitch, roll) = (c.pitch_deg, c.roll_deg);
+        cam.floor = c.height_m.map(|h| Floor::from_mounting(h, pitch, roll));
+        cam
     }
 
     /// A distortion-free camera without a floor.
@@ -121,14 +112,14 @@ impl Camera {
 
     /// Unit direction (camera frame, z > 0) through an ideal pixel.
     pub fn ray(&self, ideal: DVec2) -> DVec3 {
-        self.to_norm(ideal).extend(1.0).normalize()
+        self.px_to_norm(ideal).extend(1.0).normalize()
     }
 
     /// Ideal -> raw pixels.
     pub fn distort(&self, ideal: DVec2) -> DVec2 {
         match self.distortion {
             Distortion::None => ideal,
-            _ => self.from_norm(self.distort_norm(self.to_norm(ideal))),
+            _ => self.norm_to_px(self.distort_norm(self.px_to_norm(ideal))),
         }
     }
 
@@ -137,18 +128,15 @@ impl Camera {
     /// If the raw point has no preimage, the best iterate is returned; the
     /// result is finite for finite input.
     pub fn undistort(&self, raw: DVec2) -> DVec2 {
-        let xd = self.to_norm(raw);
+        let xd = self.px_to_norm(raw);
         let x = match self.distortion {
             Distortion::None => return raw,
             Distortion::OpenCv { .. } => self.undistort_opencv(xd),
             Distortion::Fisheye { k1, k2, k3, k4 } => undistort_fisheye(xd, [k1, k2, k3, k4]),
         };
-        let ideal = self.from_norm(x);
-        if ideal.is_finite() {
-            ideal
-        } else {
-            raw
-        }
+        Some(self.norm_to_px(x))
+            .filter(|p| p.is_finite())
+            .unwrap_or(raw)
     }
 
     pub fn project_raw(&self, p: DVec3) -> DVec2 {
@@ -160,11 +148,11 @@ impl Camera {
         raw.x >= 0.0 && raw.x < self.width as f64 && raw.y >= 0.0 && raw.y < self.height as f64
     }
 
-    fn to_norm(&self, px: DVec2) -> DVec2 {
+    fn px_to_norm(&self, px: DVec2) -> DVec2 {
         DVec2::new((px.x - self.cx) / self.fx, (px.y - self.cy) / self.fy)
     }
 
-    fn from_norm(&self, n: DVec2) -> DVec2 {
+    fn norm_to_px(&self, n: DVec2) -> DVec2 {
         DVec2::new(n.x * self.fx + self.cx, n.y * self.fy + self.cy)
     }
 
@@ -174,12 +162,8 @@ impl Camera {
             Distortion::None => x,
             Distortion::OpenCv { .. } => self.opencv_with_jacobian(x).0,
             Distortion::Fisheye { k1, k2, k3, k4 } => {
-                let r = x.length();
-                if r < 1e-12 {
-                    return x;
-                }
-                let theta = r.atan();
-                x * (fisheye_theta_d(theta, [k1, k2, k3, k4]).0 / r)
+                let r = x.length().max(1e-300); // theta_d / r -> 1 as r -> 0
+                x * (fisheye_theta_d(r.atan(), [k1, k2, k3, k4]).0 / r)
             }
         }
     }
@@ -199,51 +183,32 @@ impl Camera {
         let dxx = rad + 2.0 * x * x * drad + 2.0 * p1 * y + 6.0 * p2 * x;
         let dyy = rad + 2.0 * y * y * drad + 6.0 * p1 * y + 2.0 * p2 * x;
         let dxy = 2.0 * x * y * drad + 2.0 * p1 * x + 2.0 * p2 * y; // symmetric
-        (
-            DVec2::new(xd, yd),
-            DMat2::from_cols(DVec2::new(dxx, dxy), DVec2::new(dxy, dyy)),
-        )
+        let jac = DMat2::from_cols(DVec2::new(dxx, dxy), DVec2::new(dxy, dyy));
+        (DVec2::new(xd, yd), jac)
     }
 
+    /// 2-D Newton with backtracking. `x` only moves when the residual drops,
+    /// so it is always the best iterate; a NaN step simply stops the search.
     fn undistort_opencv(&self, target: DVec2) -> DVec2 {
         let resid = |x: DVec2| (self.opencv_with_jacobian(x).0 - target).length();
-        let mut x = target;
-        let mut best = (x, resid(x));
+        let (mut x, mut n) = (target, resid(target));
         for _ in 0..UNDISTORT_ITERS {
+            if n <= 1e-15 || !n.is_finite() {
+                break; // converged, or non-finite input
+            }
             let (d, j) = self.opencv_with_jacobian(x);
             let f = d - target;
-            let n = f.length();
-            if !(n > 1e-15) {
-                break; // converged (or NaN residual: keep the best so far)
-            }
-            let det = j.determinant();
-            let mut step = if det.abs() > 1e-12 {
-                j.inverse() * f
-            } else {
-                f
-            };
-            if !step.is_finite() {
-                break;
-            }
-            let mut accepted = false;
-            for _ in 0..40 {
-                let xn = x - step;
+            let step = j.inverse() * f; // singular Jacobian: fixed-point step
+            let step = if step.is_finite() { step } else { f };
+            let better = (0..40).find_map(|i| {
+                let xn = x - step * 0.5f64.powi(i);
                 let rn = resid(xn);
-                if rn < n {
-                    x = xn;
-                    accepted = true;
-                    if rn < best.1 {
-                        best = (xn, rn);
-                    }
-                    break;
-                }
-                step *= 0.5;
-            }
-            if !accepted {
-                break;
-            }
+                (rn < n).then_some((xn, rn))
+            });
+            let Some(next) = better else { break };
+            (x, n) = next;
         }
-        best.0
+        x
     }
 }
 
@@ -260,39 +225,26 @@ fn fisheye_theta_d(theta: f64, k: [f64; 4]) -> (f64, f64) {
 /// `theta_d(theta) = |xd|` by Newton steps kept inside a shrinking bracket.
 fn undistort_fisheye(xd: DVec2, k: [f64; 4]) -> DVec2 {
     let rd = xd.length();
-    if !(rd > 1e-15) || !rd.is_finite() {
+    if rd <= 1e-15 || !rd.is_finite() {
         return xd;
     }
     let (mut lo, mut hi) = (0.0, FISHEYE_THETA_MAX);
-    let theta = if fisheye_theta_d(hi, k).0 < rd {
-        hi // unreachable radius: closest achievable angle
-    } else {
-        let mut t = rd.clamp(lo, hi);
-        for _ in 0..UNDISTORT_ITERS {
-            let (g, dg) = fisheye_theta_d(t, k);
-            let f = g - rd;
-            if f.abs() < 1e-16 {
-                break;
-            }
-            if f < 0.0 {
-                lo = t;
-            } else {
-                hi = t;
-            }
-            let newton = t - f / dg;
-            let next = if dg > 0.0 && newton > lo && newton < hi {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
-            if (next - t).abs() < 1e-17 {
-                break;
-            }
-            t = next;
+    // An unreachable radius starts (and stays) at the largest angle.
+    let reachable = fisheye_theta_d(hi, k).0 >= rd;
+    let mut t = if reachable { rd.min(hi) } else { hi };
+    for _ in 0..UNDISTORT_ITERS {
+        let (g, dg) = fisheye_theta_d(t, k);
+        (lo, hi) = if g < rd { (t, hi) } else { (lo, t) };
+        let mut next = t - (g - rd) / dg; // Newton, or bisection outside the bracket
+        if !(dg > 0.0 && next >= lo && next <= hi) {
+            next = 0.5 * (lo + hi);
         }
-        t
-    };
-    xd * (theta.tan() / rd)
+        if (next - t).abs() <= 1e-15 * t {
+            break;
+        }
+        t = next;
+    }
+    xd * (t.tan() / rd)
 }
 
 /// The floor plane in the camera frame.
@@ -315,10 +267,8 @@ impl Floor {
     pub fn from_mounting(height_m: f64, pitch_deg: f64, roll_deg: f64) -> Floor {
         let (sp, cp) = pitch_deg.to_radians().sin_cos();
         let (sr, cr) = roll_deg.to_radians().sin_cos();
-        Floor {
-            up: DVec3::new(cp * sr, -cp * cr, -sp),
-            camera_height: height_m,
-        }
+        let (up, camera_height) = (DVec3::new(cp * sr, -cp * cr, -sp), height_m);
+        Floor { up, camera_height }
     }
 
     /// Signed height of a camera-frame point above the floor.
@@ -330,11 +280,8 @@ impl Floor {
     /// parallel to the floor or the point lies behind the camera.
     pub fn intersect(&self, ray: DVec3, height: f64) -> Option<DVec3> {
         let denom = self.up.dot(ray);
-        if denom.abs() < 1e-12 {
-            return None;
-        }
         let t = (height - self.camera_height) / denom;
-        (t > 0.0 && t.is_finite()).then(|| ray * t)
+        (denom.abs() > 1e-12 && t > 0.0).then(|| ray * t)
     }
 
     /// `R` with `world = R * cam`: rows are world x (right, horizontal), y (up),
@@ -353,125 +300,86 @@ impl Floor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::DistortionConfig;
+    use Distortion as D;
 
-    fn cfg() -> CameraConfig {
-        CameraConfig {
-            width: 640,
-            height: 480,
-            fx: Some(500.0),
-            fy: Some(510.0),
-            cx: Some(321.0),
-            cy: Some(239.0),
-            hfov_deg: None,
-            distortion: None,
-            height_m: None,
-            pitch_deg: 0.0,
-            roll_deg: 0.0,
-        }
+    fn from_toml(extra: &str) -> Camera {
+        let text = format!("width = 640\nheight = 480\n{extra}");
+        Camera::from_config(&toml::from_str::<CameraConfig>(&text).unwrap())
     }
 
-    fn cam(d: Distortion, f: f64) -> Camera {
-        Camera {
-            distortion: d,
-            ..Camera::pinhole(640, 480, f, f * 1.01, 322.0, 237.0)
-        }
+    fn cam(distortion: Distortion, f: f64) -> Camera {
+        let base = Camera::pinhole(640, 480, f, f * 1.01, 322.0, 237.0);
+        Camera { distortion, ..base }
     }
 
-    fn close(a: DVec2, b: DVec2, tol: f64) -> bool {
-        (a - b).length() < tol
+    fn close2(a: DVec2, b: DVec2, tol: f64) {
+        assert!((a - b).length() < tol, "{a} vs {b}");
     }
 
     #[test]
     fn from_config_pinhole_hfov_and_coeffs() {
-        let c = Camera::from_config(&cfg());
+        let c = from_toml("fx = 500.0\nfy = 510.0\ncx = 321.0\ncy = 239.0");
         assert_eq!((c.fx, c.fy, c.cx, c.cy), (500.0, 510.0, 321.0, 239.0));
-        assert_eq!(c.distortion, Distortion::None);
-        assert!(c.floor.is_none());
-
-        let mut h = cfg();
-        (h.fx, h.fy, h.cx, h.cy, h.hfov_deg) = (None, None, None, None, Some(90.0));
-        let c = Camera::from_config(&h);
+        assert!(c.distortion == D::None && c.floor.is_none());
+        let c = from_toml("hfov_deg = 90.0");
         assert!((c.fx - 320.0).abs() < 1e-9 && (c.fy - 320.0).abs() < 1e-9);
         assert_eq!((c.cx, c.cy), (320.0, 240.0));
-        h.hfov_deg = Some(60.0);
-        let c = Camera::from_config(&h);
-        assert!((c.fx - 320.0 / (30f64.to_radians().tan())).abs() < 1e-9);
-
-        let mut d = cfg();
-        let dist = |model: &str, coeffs: &[f64]| {
-            Some(DistortionConfig {
-                model: model.into(),
-                coeffs: coeffs.to_vec(),
-            })
+        let c = from_toml("hfov_deg = 60.0");
+        assert!((c.fx - 320.0 * 3f64.sqrt()).abs() < 1e-9); // 320 / tan 30deg
+        let d = |m: &str, k: &str| {
+            let text = format!("distortion = {{ model = \"{m}\", coeffs = [{k}] }}");
+            from_toml(&text).distortion
         };
-        d.distortion = dist("opencv", &[0.1, 0.2, 0.3, 0.4]);
-        let expect4 = Distortion::opencv([0.1, 0.2, 0.3, 0.4, 0.0]);
-        assert_eq!(Camera::from_config(&d).distortion, expect4);
-        d.distortion = dist("opencv", &[0.1, 0.2, 0.3, 0.4, 0.5]);
-        let expect5 = Distortion::opencv([0.1, 0.2, 0.3, 0.4, 0.5]);
-        assert_eq!(Camera::from_config(&d).distortion, expect5);
-        d.distortion = dist("fisheye", &[0.1, 0.2, 0.3, 0.4]);
-        let expectf = Distortion::fisheye([0.1, 0.2, 0.3, 0.4]);
-        assert_eq!(Camera::from_config(&d).distortion, expectf);
-
-        (d.height_m, d.pitch_deg) = (Some(2.5), 30.0);
-        let f = Camera::from_config(&d).floor.expect("floor");
+        let want = D::opencv([1.0, 2.0, 3.0, 4.0, 0.0]);
+        assert_eq!(d("opencv", "1, 2, 3, 4"), want);
+        let want = D::opencv([1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(d("opencv", "1, 2, 3, 4, 5"), want);
+        assert_eq!(d("fisheye", "1, 2, 3, 4"), D::fisheye([1.0, 2.0, 3.0, 4.0]));
+        let f = from_toml("height_m = 2.5\npitch_deg = 30").floor.unwrap();
         assert_eq!(f.camera_height, 2.5);
-        assert!((f.up - DVec3::new(0.0, -(3f64.sqrt()) / 2.0, -0.5)).length() < 1e-12);
+        assert!(f
+            .up
+            .abs_diff_eq(DVec3::new(0.0, -(3f64.sqrt()) / 2.0, -0.5), 1e-12));
     }
 
-    /// Raw grid over the whole image: undistort then distort must give it back;
-    /// ideal grid: distort then undistort must give it back.
-    fn round_trip(c: &Camera, tol: f64) {
+    /// Raw grid over the whole image: undistort then distort gives it back;
+    /// the same grid as ideal pixels: distort then undistort gives it back.
+    fn round_trip(d: Distortion, f: f64, tol: f64) {
+        let c = cam(d, f);
         let mut worst: f64 = 0.0;
-        for i in 0..=64 {
-            for j in 0..=48 {
-                let p =
-                    DVec2::new(i as f64 * 10.0, j as f64 * 10.0).min(DVec2::new(639.999, 479.999));
-                let ideal = c.undistort(p);
-                assert!(ideal.is_finite(), "{p} -> {ideal}");
-                worst = worst.max((c.distort(ideal) - p).length());
-                worst = worst.max((c.undistort(c.distort(p)) - p).length());
-            }
+        for (i, j) in (0..=64).flat_map(|i| (0..=48).map(move |j| (i, j))) {
+            let p = DVec2::new(i as f64 * 10.0, j as f64 * 10.0).min(DVec2::new(639.99, 479.99));
+            let ideal = c.undistort(p);
+            assert!(ideal.is_finite(), "{p} -> {ideal}");
+            worst = worst.max((c.distort(ideal) - p).length());
+            worst = worst.max((c.undistort(c.distort(p)) - p).length());
         }
-        assert!(
-            worst < tol,
-            "{:?}: worst round-trip error {worst} px",
-            c.distortion
-        );
+        assert!(worst < tol, "{:?}: worst error {worst} px", c.distortion);
     }
 
     #[test]
     fn distort_undistort_round_trip() {
-        let none = cam(Distortion::None, 500.0);
+        let none = cam(D::None, 500.0);
         let p = DVec2::new(12.5, 470.25);
         assert_eq!((none.distort(p), none.undistort(p)), (p, p));
-        let moderate = Distortion::opencv([-0.1, 0.02, 1e-3, -5e-4, 0.001]);
-        round_trip(&cam(moderate, 500.0), 1e-6);
-        let strong = Distortion::opencv([-0.3, 0.1, 1e-3, 1e-3, 0.0]);
-        round_trip(&cam(strong, 380.0), 1e-3);
-        let fish = Distortion::fisheye([0.02, 0.005, 0.0, 0.0]);
-        round_trip(&cam(fish, 400.0), 1e-6);
+        round_trip(D::opencv([-0.1, 0.02, 1e-3, -5e-4, 0.001]), 500.0, 1e-6);
+        round_trip(D::fisheye([0.02, 0.005, 0.0, 0.0]), 400.0, 1e-6);
+        // Strong wide-angle: corners reach normalised radius ~1.1 / ~1.3.
+        round_trip(D::opencv([-0.3, 0.1, 1e-3, 1e-3, 0.0]), 380.0, 1e-3);
         for k1 in [-0.05, 0.0, 0.05, 0.1] {
-            let f = Distortion::fisheye([k1, 0.01, -0.002, 0.0005]);
-            round_trip(&cam(f, 300.0), 1e-3);
+            round_trip(D::fisheye([k1, 0.01, -0.002, 5e-4]), 300.0, 1e-3);
         }
     }
 
     #[test]
     fn undistort_is_finite_without_preimage() {
         for d in [
-            Distortion::opencv([-0.6, 0.0, 0.0, 0.0, 0.0]),
-            Distortion::opencv([-0.3, 0.1, 0.01, 0.01, 0.0]),
-            Distortion::fisheye([-0.3, 0.0, 0.0, 0.0]),
+            D::opencv([-0.6, 0.0, 0.0, 0.0, 0.0]),
+            D::opencv([-0.3, 0.1, 0.01, 0.01, 0.0]),
+            D::fisheye([-0.3, 0.0, 0.0, 0.0]),
         ] {
             let c = cam(d, 300.0);
-            for p in [
-                DVec2::new(-5000.0, 3.0),
-                DVec2::new(1e9, -1e9),
-                DVec2::new(0.0, 0.0),
-            ] {
+            for p in [DVec2::new(-5e3, 3.0), DVec2::new(1e9, -1e9), DVec2::ZERO] {
                 assert!(c.undistort(p).is_finite(), "{d:?} {p}");
             }
         }
@@ -479,58 +387,37 @@ mod tests {
 
     #[test]
     fn distortion_matches_hand_computed_values() {
-        let base = Camera::pinhole(640, 480, 500.0, 500.0, 320.0, 240.0);
+        let mut c = Camera::pinhole(640, 480, 500.0, 500.0, 320.0, 240.0);
         // OpenCV at ideal (420, 340): x = y = 0.2, r2 = 0.08,
         // radial = 1 + 0.1*0.08 + 0.01*0.0064 + 0.001*0.000512 = 1.008064512,
         // xd = 0.2*radial + 2*0.001*0.04 + 0.002*(0.08 + 0.08) = 0.2020129024,
         // yd = 0.2*radial + 0.001*(0.08 + 0.08) + 2*0.002*0.04 = 0.2019329024.
-        let c = Camera {
-            distortion: Distortion::opencv([0.1, 0.01, 0.001, 0.002, 0.001]),
-            ..base.clone()
-        };
+        c.distortion = D::opencv([0.1, 0.01, 0.001, 0.002, 0.001]);
         let raw = c.distort(DVec2::new(420.0, 340.0));
-        assert!(
-            close(raw, DVec2::new(421.0064512, 340.9664512), 1e-9),
-            "{raw}"
-        );
+        close2(raw, DVec2::new(421.0064512, 340.9664512), 1e-9);
         // Fisheye at ideal (620, 640): x = 0.6, y = 0.8, r = 1, theta = pi/4,
         // t^2 = 0.61685027507, t^4 = 0.38050426185, t^6 = 0.23471415859,
         // t^8 = 0.14478349329; poly = 1 + 0.1 t^2 + 0.01 t^4 + 0.001 t^6
         // + 0.0001 t^8 = 1.06573926263, theta_d = 0.83702965953,
         // raw = (320 + 500*0.6*theta_d, 240 + 500*0.8*theta_d).
-        let c = Camera {
-            distortion: Distortion::fisheye([0.1, 0.01, 0.001, 0.0001]),
-            ..base
-        };
+        c.distortion = D::fisheye([0.1, 0.01, 0.001, 0.0001]);
         let raw = c.distort(DVec2::new(620.0, 640.0));
-        assert!(
-            close(raw, DVec2::new(571.10889786, 574.81186381), 1e-7),
-            "{raw}"
-        );
-        assert!(close(c.undistort(raw), DVec2::new(620.0, 640.0), 1e-9));
+        close2(raw, DVec2::new(571.10889786, 574.81186381), 1e-7);
+        close2(c.undistort(raw), DVec2::new(620.0, 640.0), 1e-9);
     }
 
     #[test]
     fn project_jacobian_matches_finite_differences() {
         let c = Camera::pinhole(640, 480, 500.0, 520.0, 320.0, 240.0);
         let h = 1e-6;
-        for p in [
-            DVec3::new(0.3, -0.2, 2.0),
-            DVec3::new(-1.0, 0.7, 4.5),
-            DVec3::new(0.0, 0.0, 0.8),
-        ] {
+        for (x, y, z) in [(0.3, -0.2, 2.0), (-1.0, 0.7, 4.5), (0.0, 0.0, 1.0)] {
+            let p = DVec3::new(x, y, z);
             let (px, [du, dv]) = c.project_jacobian(p);
             assert_eq!(px, c.project(p));
             for (axis, e) in [DVec3::X, DVec3::Y, DVec3::Z].into_iter().enumerate() {
                 let fd = (c.project(p + e * h) - c.project(p - e * h)) / (2.0 * h);
-                assert!(
-                    (fd.x - du[axis]).abs() < 1e-4 * (1.0 + fd.x.abs()),
-                    "{p} {axis}"
-                );
-                assert!(
-                    (fd.y - dv[axis]).abs() < 1e-4 * (1.0 + fd.y.abs()),
-                    "{p} {axis}"
-                );
+                let tol = 1e-5 * (1.0 + fd.length());
+                close2(fd, DVec2::new(du[axis], dv[axis]), tol);
             }
         }
     }
@@ -538,14 +425,11 @@ mod tests {
     #[test]
     fn ray_then_project_returns_the_pixel() {
         let c = Camera::pinhole(640, 480, 500.0, 520.0, 310.0, 250.0);
-        for px in [
-            DVec2::new(0.0, 0.0),
-            DVec2::new(639.0, 479.0),
-            DVec2::new(100.5, 400.25),
-        ] {
+        for (u, v) in [(0.0, 0.0), (639.0, 479.0), (100.5, 400.2)] {
+            let px = DVec2::new(u, v);
             let r = c.ray(px);
             assert!((r.length() - 1.0).abs() < 1e-12 && r.z > 0.0);
-            assert!(close(c.project(r * 3.0), px, 1e-9));
+            close2(c.project(r * 3.0), px, 1e-9);
         }
         assert!(c.in_image(DVec2::new(0.0, 479.9)) && !c.in_image(DVec2::new(640.0, 10.0)));
         assert!(!c.in_image(DVec2::new(-0.1, 10.0)) && !c.in_image(DVec2::NAN));
@@ -554,27 +438,21 @@ mod tests {
     #[test]
     fn floor_mounting_and_intersection() {
         let f = Floor::from_mounting(2.0, 20.0, 0.0);
-        let p = 20f64.to_radians();
-        assert!((f.up - DVec3::new(0.0, -p.cos(), -p.sin())).length() < 1e-12);
+        let (sp, cp) = 20f64.to_radians().sin_cos();
+        assert!(f.up.abs_diff_eq(DVec3::new(0.0, -cp, -sp), 1e-12));
         // Positive roll: world-up leans towards +u (scene rotated clockwise).
         let rolled = Floor::from_mounting(2.0, 0.0, 10.0);
         assert!(rolled.up.x > 0.0 && (rolled.up.length() - 1.0).abs() < 1e-12);
-
-        let c = Camera {
-            floor: Some(f),
-            ..Camera::pinhole(640, 480, 500.0, 500.0, 320.0, 240.0)
-        };
+        let c = Camera::pinhole(640, 480, 500.0, 500.0, 320.0, 240.0);
         let ray = c.ray(DVec2::new(400.0, 420.0));
         for h in [0.0, 0.9, 1.7] {
             let x = f.intersect(ray, h).expect("hits");
             assert!((f.height_of(x) - h).abs() < 1e-9, "{h}");
             assert!(x.normalize().cross(ray).length() < 1e-12 && x.dot(ray) > 0.0);
         }
-        assert!(f.height_of(DVec3::ZERO) == 2.0);
+        assert_eq!(f.height_of(DVec3::ZERO), 2.0);
         // Parallel to the floor, and an upward ray that would meet it behind.
-        let flat = DVec3::new(1.0, 0.0, 0.0);
-        assert!(f.intersect(flat, 0.0).is_none());
-        assert!(f.intersect(f.up, 0.0).is_none());
+        assert!(f.intersect(DVec3::X, 0.0).is_none() && f.intersect(f.up, 0.0).is_none());
     }
 
     #[test]
@@ -584,11 +462,10 @@ mod tests {
         for (pitch, roll) in [(25.0, 0.0), (-10.0, 15.0), (40.0, -30.0)] {
             let f = Floor::from_mounting(2.2, pitch, roll);
             let r = f.camera_to_world();
-            assert!((r * f.up - DVec3::Y).length() < 1e-12);
+            assert!((r * f.up).abs_diff_eq(DVec3::Y, 1e-12));
             assert!((r * r.transpose()).abs_diff_eq(DMat3::IDENTITY, 1e-12));
             assert!((r.determinant() + 1.0).abs() < 1e-12); // left-handed world
-            let right = r * DVec3::X;
-            assert!(right.x > 0.0);
+            assert!((r * DVec3::X).x > 0.0 && (r * DVec3::Z).z > 0.0);
             if pitch > 0.0 {
                 // Optical axis hits the floor straight ahead: world y = 0, x = 0.
                 let hit = f.intersect(DVec3::Z, 0.0).expect("looks down");

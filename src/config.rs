@@ -246,10 +246,16 @@ impl Config {
             }
         }
         if !(c.pitch_deg.is_finite() && c.pitch_deg.abs() < 89.0) {
-            p.push(format!("camera.pitch_deg = {} must be in (-89, 89)", c.pitch_deg));
+            p.push(format!(
+                "camera.pitch_deg = {} must be in (-89, 89)",
+                c.pitch_deg
+            ));
         }
         if !(c.roll_deg.is_finite() && c.roll_deg.abs() < 89.0) {
-            p.push(format!("camera.roll_deg = {} must be in (-89, 89)", c.roll_deg));
+            p.push(format!(
+                "camera.roll_deg = {} must be in (-89, 89)",
+                c.roll_deg
+            ));
         }
 
         let t = &self.tracking;
@@ -283,7 +289,13 @@ impl Config {
 
         let f = &self.fit;
         range_u(&mut p, "fit.iterations", f.iterations, 1, MAX_ITERATIONS);
-        range_u(&mut p, "fit.birth_iterations", f.birth_iterations, 1, MAX_ITERATIONS);
+        range_u(
+            &mut p,
+            "fit.birth_iterations",
+            f.birth_iterations,
+            1,
+            MAX_ITERATIONS,
+        );
         positive(&mut p, "fit.sigma", f.sigma);
         positive(&mut p, "fit.sigma_min_px", f.sigma_min_px);
         for (k, v) in [
@@ -336,7 +348,8 @@ fn one_line(s: &str) -> String {
 mod tests {
     use super::*;
 
-    const MIN: &str = "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
+    const MIN: &str =
+        "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
 
     #[test]
     fn camera_only_is_valid_with_defaults() {
@@ -347,7 +360,9 @@ mod tests {
 
     #[test]
     fn missing_camera_is_named() {
-        let e = Config::from_toml("[tracking]\n", "t.toml").unwrap_err().to_string();
+        let e = Config::from_toml("[tracking]\n", "t.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("camera"), "{e}");
     }
 
@@ -373,7 +388,9 @@ mod tests {
         assert_eq!(problems.len(), 3, "{problems:?}");
         assert!(problems.iter().any(|p| p.starts_with("fit.iterations")));
         assert!(problems.iter().any(|p| p.starts_with("fit.sigma")));
-        assert!(problems.iter().any(|p| p.starts_with("tracking.birth_score")));
+        assert!(problems
+            .iter()
+            .any(|p| p.starts_with("tracking.birth_score")));
     }
 
     #[test]

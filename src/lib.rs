@@ -6,6 +6,8 @@ pub mod body;
 pub mod camera;
 pub mod coco;
 pub mod config;
+pub mod error;
 pub mod fit;
 pub mod formats;
+pub mod offline;
 pub mod track;

@@ -279,6 +279,13 @@ impl Skeleton {
         }
     }
 
+    /// The base rotation for a floor whose up vector (camera frame) is `up`:
+    /// the smallest rotation taking the body's rest "down" (+y) to `-up`, so
+    /// yaw turns about the true vertical and heading 0 faces the camera.
+    pub fn base_for_up(up: DVec3) -> DMat3 {
+        DMat3::from_quat(glam::DQuat::from_rotation_arc(DVec3::Y, -up.normalize()))
+    }
+
     /// Forward kinematics of parameter vector `q` into `out` (camera frame).
     pub fn forward(&self, q: &[f64; NUM_DOFS], out: &mut Pose) {
         for (i, node) in self.nodes.iter().enumerate() {
@@ -313,6 +320,11 @@ impl Skeleton {
     /// Camera-frame position of COCO keypoint `k` in `pose`.
     pub fn site(&self, pose: &Pose, k: usize) -> DVec3 {
         pose.pos[self.site_node[k]]
+    }
+
+    /// The root (mid-hip point) of a set of COCO-17 sites.
+    pub fn site_root(&self, sites: &[DVec3; coco::NUM_KEYPOINTS]) -> DVec3 {
+        (sites[coco::LEFT_HIP] + sites[coco::RIGHT_HIP]) * 0.5
     }
 
     /// Derivative of site `k`'s position with respect to DOF `d`.
@@ -410,6 +422,16 @@ mod tests {
             .site(&p, coco::RIGHT_KNEE)
             .distance(s.site(&p, coco::RIGHT_ANKLE));
         assert!((e - s.dims.forearm).abs() < 1e-12 && (k - s.dims.shank).abs() < 1e-12);
+    }
+
+    #[test]
+    fn base_for_up_aligns_the_vertical() {
+        let up = DVec3::new(0.05, -0.97, -0.2).normalize();
+        let base = Skeleton::base_for_up(up);
+        assert!((base * DVec3::Y + up).length() < 1e-12);
+        assert!(
+            (Skeleton::base_for_up(-DVec3::Y) - DMat3::IDENTITY).abs_diff_eq(DMat3::ZERO, 1e-12)
+        );
     }
 
     #[test]

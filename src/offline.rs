@@ -1,0 +1,80 @@
+//! `mocapd fit`: offline tracking and 3D fitting of a detections stream into
+//! a poses stream (interfaces.md), frame by frame with bounded memory.
+
+use crate::config::Config;
+use crate::error::Error;
+use crate::formats::{DetectionReader, ImageSize, PoseFrame, PosePerson};
+use crate::track::Tracker;
+use std::io::{BufRead, Write};
+
+/// What a run did, for the log.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FitSummary {
+    pub frames: u64,
+    pub tracks: u32,
+    pub max_count: usize,
+}
+
+/// The poses frame of the tracker's current state.
+pub fn pose_frame(tracker: &Tracker, frame: u64, t: f64) -> PoseFrame {
+    let persons: Vec<PosePerson> = tracker
+        .confirmed()
+        .map(|tr| PosePerson {
+            id: tr.life.id().unwrap_or(0),
+            score: round(tr.score, 1e3),
+            height_m: round(tr.height_m, 1e3),
+            root: tr
+                .skel
+                .site_root(&tr.sites)
+                .to_array()
+                .map(|v| round(v, 1e4)),
+            keypoints3d: tr
+                .sites
+                .iter()
+                .map(|p| p.to_array().map(|v| round(v, 1e4)))
+                .collect(),
+        })
+        .collect();
+    PoseFrame {
+        frame,
+        t,
+        count: persons.len(),
+        persons,
+    }
+}
+
+fn round(v: f64, scale: f64) -> f64 {
+    (v * scale).round() / scale
+}
+
+/// Reads detections from `input`, writes one poses line per frame to `out`.
+pub fn run_fit<R: BufRead, W: Write>(
+    cfg: &Config,
+    input: R,
+    input_name: &str,
+    mut out: W,
+) -> Result<FitSummary, Error> {
+    let size = ImageSize {
+        width: cfg.camera.width,
+        height: cfg.camera.height,
+    };
+    let mut reader = DetectionReader::new(input, input_name, Some(size));
+    let mut tracker = Tracker::new(cfg);
+    let mut summary = FitSummary::default();
+    let mut line = Vec::with_capacity(4096);
+    while let Some(frame) = reader.next_frame()? {
+        tracker.step(&frame.persons);
+        let poses = pose_frame(&tracker, frame.frame, frame.t);
+        summary.frames += 1;
+        summary.max_count = summary.max_count.max(poses.count);
+        line.clear();
+        serde_json::to_writer(&mut line, &poses)
+            .map_err(|e| Error::io("encoding poses", e.into()))?;
+        line.push(b'\n');
+        out.write_all(&line)
+            .map_err(|e| Error::io("writing poses", e))?;
+    }
+    out.flush().map_err(|e| Error::io("writing poses", e))?;
+    summary.tracks = tracker.ids_allocated();
+    Ok(summary)
+}

@@ -1,0 +1,255 @@
+//! Starting a new person: height from the floor plane (paper 4.1), the
+//! initial root placement from torso length and focal length (4.2, eq. 2-3),
+//! facing from shoulder order, and the robust height refinement over a
+//! track's first frames.
+
+use crate::body::skeleton::dof;
+use crate::body::{BodyDims, Skeleton, NUM_DOFS};
+use crate::camera::{Camera, Floor};
+use crate::coco::{self, NUM_KEYPOINTS};
+use crate::fit::energy::neutral;
+use crate::fit::Observation;
+use glam::{DVec2, DVec3};
+
+/// Mean of the observed keypoints among `ks`, if any is seen.
+pub fn mean_seen(obs: &Observation, ks: &[usize]) -> Option<DVec2> {
+    let (mut s, mut n) = (DVec2::ZERO, 0.0);
+    for &k in ks {
+        if obs.conf[k] > 0.0 {
+            s += obs.uv[k];
+            n += 1.0;
+        }
+    }
+    (n > 0.0).then(|| s / n)
+}
+
+/// 2D torso length (mid-shoulder to mid-hip, ideal pixels), if both ends are seen.
+pub fn torso_2d(obs: &Observation) -> Option<f64> {
+    let sh = mean_seen(obs, &[coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER])?;
+    let hip = mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP])?;
+    Some(sh.distance(hip))
+}
+
+/// Number of keypoints seen.
+pub fn seen(obs: &Observation) -> usize {
+    obs.conf.iter().filter(|&&c| c > 0.0).count()
+}
+
+/// One frame's stature estimate from the floor plane: the standing ankle's ray
+/// meets the floor (at ankle height), and the eyes' ray is brought to the
+/// vertical line through that point (paper 4.1). None when the feet or eyes
+/// are not seen or the geometry is degenerate.
+pub fn height_sample(
+    cam: &Camera,
+    floor: &Floor,
+    obs: &Observation,
+    ankle_height: f64,
+) -> Option<f64> {
+    // The lower ankle in the image is the one on the ground.
+    let ankle = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
+        .into_iter()
+        .filter(|&k| obs.conf[k] > 0.0)
+        .max_by(|&a, &b| obs.uv[a].y.total_cmp(&obs.uv[b].y))?;
+    let eyes = mean_seen(obs, &[coco::LEFT_EYE, coco::RIGHT_EYE])?;
+    let foot = floor.intersect(cam.ray(obs.uv[ankle]), ankle_height)?;
+    let d = cam.ray(eyes);
+    // Closest point between the eye ray t*d and the line foot + s*up.
+    let up = floor.up;
+    let (a, b, c) = (d.dot(d), d.dot(up), up.dot(up));
+    let (dd, e) = (d.dot(foot), up.dot(foot));
+    let den = a * c - b * b;
+    if den.abs() < 1e-9 {
+        return None;
+    }
+    // Minimise |t d - foot - s up|^2 over t, s.
+    let s = (b * dd - a * e) / den;
+    let t = (c * dd - b * e) / den;
+    if t <= 0.0 || s <= 0.3 {
+        return None;
+    }
+    let eye_height = floor.height_of(foot + up * s);
+    Some(BodyDims::stature_from_eye_height(eye_height))
+}
+
+/// Initial parameters of a new skeleton (paper 4.2). With `localize` the root
+/// sits on the ray through the 2D mid-hip at depth z = torso * f / torso_2d
+/// (eq. 2-3; the paper's 0.3 H is our skeleton's own torso length, 0.30 H);
+/// without it, 3 m straight ahead (the paper's ablation). Facing: a person
+/// whose left shoulder appears right of the right shoulder faces the camera.
+pub fn initial_pose(
+    cam: &Camera,
+    skel: &Skeleton,
+    obs: &Observation,
+    localize: bool,
+) -> [f64; NUM_DOFS] {
+    let mut q = [0.0; NUM_DOFS];
+    for (d, v) in q.iter_mut().enumerate() {
+        *v = neutral(d);
+    }
+    let root = match (
+        localize,
+        torso_2d(obs),
+        mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP]),
+    ) {
+        (true, Some(t), Some(hip)) if t > 1.0 => {
+            let f = 0.5 * (cam.fx + cam.fy);
+            let z = skel.dims.torso * f / t;
+            let ray = cam.ray(hip);
+            ray * (z / ray.z)
+        }
+        _ => DVec3::new(0.0, 0.0, 3.0),
+    };
+    q[dof::TX] = root.x;
+    q[dof::TY] = root.y;
+    q[dof::TZ] = root.z;
+    let (l, r) = (coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER);
+    if obs.conf[l] > 0.0 && obs.conf[r] > 0.0 && obs.uv[l].x < obs.uv[r].x {
+        q[dof::YAW] = std::f64::consts::PI;
+    }
+    q
+}
+
+/// The robust height of a track's first frames: the median of up to
+/// `capacity` per-frame samples, then frozen. Fixed capacity, no allocation
+/// after construction.
+#[derive(Debug, Clone)]
+pub struct HeightEstimator {
+    samples: Vec<f64>,
+    scratch: Vec<f64>,
+    capacity: usize,
+    frames: u32,
+    frozen: bool,
+}
+
+impl HeightEstimator {
+    pub fn new(capacity: usize) -> Self {
+        HeightEstimator {
+            samples: Vec::with_capacity(capacity),
+            scratch: Vec::with_capacity(capacity),
+            capacity,
+            frames: 0,
+            frozen: false,
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.samples.clear();
+        self.frames = 0;
+        self.frozen = false;
+    }
+
+    pub fn is_frozen(&self) -> bool {
+        self.frozen
+    }
+
+    /// Adds one frame (with or without a sample); freezes after `capacity` frames.
+    pub fn add(&mut self, sample: Option<f64>) {
+        if self.frozen {
+            return;
+        }
+        if let Some(s) = sample.filter(|s| s.is_finite()) {
+            self.samples.push(s);
+        }
+        self.frames += 1;
+        if self.frames as usize >= self.capacity {
+            self.frozen = true;
+        }
+    }
+
+    /// Median of the samples, clamped to `[lo, hi]`; None without samples.
+    pub fn estimate(&mut self, lo: f64, hi: f64) -> Option<f64> {
+        if self.samples.is_empty() {
+            return None;
+        }
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.samples);
+        let mid = self.scratch.len() / 2;
+        let (_, m, _) = self.scratch.select_nth_unstable_by(mid, f64::total_cmp);
+        Some(m.clamp(lo, hi))
+    }
+}
+
+/// Whether at least `min` of the skeleton's projected sites fall in the image.
+pub fn sites_in_image(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS], min: usize) -> bool {
+    sites
+        .iter()
+        .filter(|p| p.z > 0.05 && cam.in_image(cam.distort(cam.project(**p))))
+        .count()
+        >= min
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::Pose;
+
+    fn scene(h: f64) -> (Camera, Floor, Skeleton, Observation, [f64; NUM_DOFS]) {
+        let mut cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let floor = Floor::from_mounting(1.5, 10.0, 0.0);
+        cam.floor = Some(floor);
+        let mut skel = Skeleton::new(BodyDims::from_stature(h));
+        skel.base = Skeleton::base_for_up(floor.up);
+        // Stand 4 m ahead on the floor.
+        let ahead = skel.base * DVec3::Z;
+        let ground = -floor.up * floor.camera_height + ahead * 4.0;
+        let root = ground + floor.up * skel.dims.hip_height;
+        let mut q = [0.0; NUM_DOFS];
+        q[dof::TX] = root.x;
+        q[dof::TY] = root.y;
+        q[dof::TZ] = root.z;
+        let mut pose = Pose::default();
+        skel.forward(&q, &mut pose);
+        let mut obs = Observation::default();
+        for k in 0..NUM_KEYPOINTS {
+            obs.uv[k] = cam.project(skel.site(&pose, k));
+            obs.conf[k] = 0.9;
+        }
+        (cam, floor, skel, obs, q)
+    }
+
+    #[test]
+    fn height_from_the_floor_recovers_stature() {
+        for h in [1.5, 1.7, 1.95] {
+            let (cam, floor, skel, obs, _) = scene(h);
+            let est = height_sample(&cam, &floor, &obs, skel.dims.ankle_height).unwrap();
+            assert!((est - h).abs() < 0.01, "{h}: {est}");
+        }
+    }
+
+    #[test]
+    fn initial_root_depth_follows_torso_length() {
+        let (cam, _, skel, obs, q) = scene(1.8);
+        let q0 = initial_pose(&cam, &skel, &obs, true);
+        // Upright torso seen at 10 degrees pitch: foreshortening is small.
+        assert!(
+            (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ] < 0.03,
+            "{} vs {}",
+            q0[dof::TZ],
+            q[dof::TZ]
+        );
+        assert_eq!(q0[dof::YAW], 0.0, "faces the camera");
+        let q1 = initial_pose(&cam, &skel, &obs, false);
+        assert_eq!((q1[dof::TX], q1[dof::TY], q1[dof::TZ]), (0.0, 0.0, 3.0));
+        let mut back = obs;
+        back.uv.swap(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER);
+        assert!(
+            initial_pose(&cam, &skel, &back, true)[dof::YAW] > 3.0,
+            "seen from behind"
+        );
+    }
+
+    #[test]
+    fn height_estimator_is_a_robust_frozen_median() {
+        let mut e = HeightEstimator::new(5);
+        assert_eq!(e.estimate(1.4, 2.1), None);
+        for s in [Some(1.80), Some(1.82), None, Some(3.5), Some(1.78)] {
+            e.add(s);
+        }
+        assert!(e.is_frozen());
+        e.add(Some(1.2));
+        assert_eq!(e.estimate(1.4, 2.1), Some(1.82));
+        let mut f = HeightEstimator::new(3);
+        f.add(Some(0.9));
+        assert_eq!(f.estimate(1.4, 2.1), Some(1.4), "clamped");
+    }
+}

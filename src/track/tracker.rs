@@ -1,0 +1,446 @@
+//! The multi-person tracker: one `step` per frame takes that frame's
+//! detections, associates them with the tracked skeletons (paper 4.3, eq. 4),
+//! fits every matched skeleton (eq. 1), starts candidates from unassigned
+//! detections and ends tracks whose detections vanish (the scene update).
+//!
+//! Design: all per-track state lives in slots allocated at start-up (at most
+//! `max_persons`), all per-frame buffers are sized at start-up for
+//! `MAX_DETECTIONS`, so a step performs no heap allocation. Detections beyond
+//! the buffer are dropped lowest score first and counted.
+
+use super::assign::Assigner;
+use super::init::{self, HeightEstimator};
+use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
+use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
+use crate::camera::Camera;
+use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
+use crate::config::{Config, FitConfig, TrackingConfig};
+use crate::fit::{self, Observation, Problem, Solver, Weights, Workspace};
+use crate::formats::DetPerson;
+use glam::{DVec2, DVec3};
+
+/// Detections considered per frame.
+pub const MAX_DETECTIONS: usize = 32;
+/// Fewest keypoints for a detection to start a track.
+const BIRTH_MIN_KEYPOINTS: usize = 6;
+/// Fewest keypoints a detection and a track must share to be compared.
+const MIN_SHARED: usize = 3;
+/// A coasting track whose projection keeps fewer sites in the image has left.
+const MIN_SITES_IN_VIEW: usize = 5;
+
+/// One tracked person.
+#[derive(Debug, Clone)]
+pub struct Track {
+    pub life: Lifecycle,
+    pub skel: Skeleton,
+    /// Parameters now, one frame ago, two frames ago.
+    pub q: [f64; NUM_DOFS],
+    q1: [f64; NUM_DOFS],
+    q2: [f64; NUM_DOFS],
+    fitted: u32,
+    height: HeightEstimator,
+    pub height_m: f64,
+    pub score: f64,
+    /// Camera-frame COCO-17 sites of `q`.
+    pub sites: [DVec3; NUM_KEYPOINTS],
+    /// Prediction for the current frame, projected (ideal pixels).
+    pred_uv: [DVec2; NUM_KEYPOINTS],
+    pred_ok: [bool; NUM_KEYPOINTS],
+    pred_size: f64,
+    q_pred: [f64; NUM_DOFS],
+    active: bool,
+}
+
+/// Counters of the run.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TrackerStats {
+    pub frames: u64,
+    pub dropped_detections: u64,
+    pub births_refused_full: u64,
+    pub swaps_fixed: u64,
+}
+
+pub struct Tracker {
+    cam: Camera,
+    track_cfg: TrackingConfig,
+    fit_cfg: FitConfig,
+    solver: Solver,
+    life: LifecycleParams,
+    ids: IdAllocator,
+    tracks: Vec<Track>,
+    assigner: Assigner,
+    obs: Vec<Observation>,
+    scores: Vec<f64>,
+    order: Vec<usize>,
+    cost: Vec<f64>,
+    swapped: Vec<bool>,
+    row_match: Vec<Option<usize>>,
+    det_taken: Vec<bool>,
+    events: Vec<Event>,
+    ws: Workspace,
+    pub stats: TrackerStats,
+}
+
+impl Tracker {
+    pub fn new(cfg: &Config) -> Tracker {
+        let cam = Camera::from_config(&cfg.camera);
+        let t = &cfg.tracking;
+        let n = t.max_persons;
+        let skel = Skeleton::new(BodyDims::from_stature(t.default_height_m));
+        let blank = Track {
+            life: Lifecycle::new_candidate(),
+            skel,
+            q: [0.0; NUM_DOFS],
+            q1: [0.0; NUM_DOFS],
+            q2: [0.0; NUM_DOFS],
+            fitted: 0,
+            height: HeightEstimator::new(t.height_frames as usize),
+            height_m: t.default_height_m,
+            score: 0.0,
+            sites: [DVec3::ZERO; NUM_KEYPOINTS],
+            pred_uv: [DVec2::ZERO; NUM_KEYPOINTS],
+            pred_ok: [false; NUM_KEYPOINTS],
+            pred_size: 1.0,
+            q_pred: [0.0; NUM_DOFS],
+            active: false,
+        };
+        Tracker {
+            solver: if cfg.fit.solver == "gradient" {
+                Solver::Gradient
+            } else {
+                Solver::GaussNewton
+            },
+            life: LifecycleParams::from(t),
+            ids: IdAllocator::new(),
+            tracks: vec![blank; n],
+            assigner: Assigner::new(n.max(MAX_DETECTIONS)),
+            obs: vec![Observation::default(); MAX_DETECTIONS],
+            scores: vec![0.0; MAX_DETECTIONS],
+            order: Vec::with_capacity(MAX_DETECTIONS * 2),
+            cost: vec![0.0; n * MAX_DETECTIONS],
+            swapped: vec![false; n * MAX_DETECTIONS],
+            row_match: vec![None; n],
+            det_taken: vec![false; MAX_DETECTIONS],
+            events: Vec::with_capacity(2 * n + 2),
+            ws: Workspace::default(),
+            stats: TrackerStats::default(),
+            track_cfg: t.clone(),
+            fit_cfg: cfg.fit.clone(),
+            cam,
+        }
+    }
+
+    pub fn camera(&self) -> &Camera {
+        &self.cam
+    }
+
+    /// Confirmed tracks, in slot order.
+    pub fn confirmed(&self) -> impl Iterator<Item = &Track> {
+        self.tracks
+            .iter()
+            .filter(|t| t.active && t.life.is_confirmed())
+    }
+
+    /// How many ids were handed out so far.
+    pub fn ids_allocated(&self) -> u32 {
+        self.ids.allocated()
+    }
+
+    /// Entered/left events of the last step.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Processes one frame's detections (raw pixels).
+    pub fn step(&mut self, persons: &[DetPerson]) {
+        self.events.clear();
+        self.stats.frames += 1;
+        let nd = self.load_detections(persons);
+        for t in self.tracks.iter_mut().filter(|t| t.active) {
+            predict(&self.cam, t, &mut self.ws.pose);
+        }
+        let nt = self.tracks.len();
+        for i in 0..nt {
+            for j in 0..nd {
+                let (c, sw) = if self.tracks[i].active {
+                    association_cost(&self.tracks[i], &self.obs[j])
+                } else {
+                    (f64::INFINITY, false)
+                };
+                self.cost[i * nd + j] = c;
+                self.swapped[i * nd + j] = sw;
+            }
+        }
+        let rows = self
+            .assigner
+            .solve(&self.cost[..nt * nd], nt, nd, self.track_cfg.gate);
+        self.row_match.copy_from_slice(rows);
+        for (j, taken) in self.det_taken[..nd].iter_mut().enumerate() {
+            *taken = self.assigner.col_assignment()[j].is_some();
+        }
+        for i in 0..nt {
+            if !self.tracks[i].active {
+                continue;
+            }
+            let ev = match self.row_match[i] {
+                Some(j) => {
+                    let mut obs = self.obs[j];
+                    if self.swapped[i * nd + j] {
+                        obs = mirrored(&obs);
+                        self.stats.swaps_fixed += 1;
+                    }
+                    let score = self.scores[j];
+                    self.update(i, &obs, score);
+                    self.tracks[i].life.on_hit(score, &self.life, &mut self.ids)
+                }
+                None => self.coast(i),
+            };
+            self.events.extend(ev);
+            if self.tracks[i].life.is_deleted() {
+                self.tracks[i].active = false;
+            }
+        }
+        for j in 0..nd {
+            if !self.det_taken[j] {
+                self.birth(j);
+            }
+        }
+    }
+
+    /// Undistorts the detections into `self.obs`, best score first.
+    fn load_detections(&mut self, persons: &[DetPerson]) -> usize {
+        self.order.clear();
+        self.order
+            .extend(0..persons.len().min(self.order.capacity()));
+        if persons.len() > self.order.len() {
+            self.stats.dropped_detections += (persons.len() - self.order.len()) as u64;
+        }
+        self.order
+            .sort_unstable_by(|&a, &b| persons[b].score.total_cmp(&persons[a].score));
+        let mut n = 0;
+        for &p in &self.order {
+            let det = &persons[p];
+            if det.score < self.track_cfg.keep_score || det.keypoints.len() != NUM_KEYPOINTS {
+                continue;
+            }
+            if n == MAX_DETECTIONS {
+                self.stats.dropped_detections += 1;
+                continue;
+            }
+            let o = &mut self.obs[n];
+            for (k, [u, v, c]) in det.keypoints.iter().copied().enumerate() {
+                let ok = c >= self.track_cfg.min_keypoint_conf && c > 0.0;
+                o.conf[k] = if ok { c } else { 0.0 };
+                o.uv[k] = if ok {
+                    self.cam.undistort(DVec2::new(u, v))
+                } else {
+                    DVec2::ZERO
+                };
+            }
+            self.scores[n] = det.score;
+            n += 1;
+        }
+        n
+    }
+
+    fn weights(&self, size_px: f64) -> Weights {
+        weights(&self.fit_cfg, size_px)
+    }
+
+    /// Fits track `i` to its matched observation and refines its height.
+    fn update(&mut self, i: usize, obs: &Observation, score: f64) {
+        let w = self.weights(self.tracks[i].pred_size);
+        let iterations = self.fit_cfg.iterations;
+        let t = &mut self.tracks[i];
+        t.score = score;
+        refine_height(&self.cam, &self.track_cfg, t, obs);
+        let mut q = t.q_pred;
+        let prob = Problem {
+            skel: &t.skel,
+            cam: &self.cam,
+            obs,
+            q_pred: &t.q_pred,
+            use_accel: t.fitted >= 2,
+            w,
+        };
+        fit::fit(&prob, &mut q, iterations, self.solver, &mut self.ws);
+        commit(t, q, &self.ws.pose);
+    }
+
+    /// No detection for track `i`: hold its pose; end it if it left the image.
+    fn coast(&mut self, i: usize) -> Option<Event> {
+        let t = &mut self.tracks[i];
+        if !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
+            return t.life.force_delete();
+        }
+        t.q2 = t.q1;
+        t.q1 = t.q;
+        t.life.on_miss(&self.life)
+    }
+
+    /// Starts a candidate from unassigned detection `j` if it qualifies.
+    fn birth(&mut self, j: usize) {
+        let obs = self.obs[j];
+        let score = self.scores[j];
+        if score <= self.track_cfg.birth_score
+            || init::seen(&obs) < BIRTH_MIN_KEYPOINTS
+            || init::torso_2d(&obs).is_none()
+        {
+            return;
+        }
+        let Some(i) = self.tracks.iter().position(|t| !t.active) else {
+            self.stats.births_refused_full += 1;
+            return;
+        };
+        let cfg = &self.track_cfg;
+        let t = &mut self.tracks[i];
+        t.height.reset();
+        t.height_m = cfg.default_height_m;
+        set_stature(t, &self.cam, cfg.default_height_m);
+        t.fitted = 0;
+        refine_height(&self.cam, cfg, t, &obs);
+        let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
+        let size = init::torso_2d(&obs).unwrap_or(50.0);
+        let w = weights(&self.fit_cfg, size);
+        let mut q = q0;
+        let prob = Problem {
+            skel: &t.skel,
+            cam: &self.cam,
+            obs: &obs,
+            q_pred: &q0,
+            use_accel: false,
+            w,
+        };
+        fit::fit(
+            &prob,
+            &mut q,
+            self.fit_cfg.birth_iterations,
+            self.solver,
+            &mut self.ws,
+        );
+        t.q = q;
+        t.q1 = q;
+        t.q2 = q;
+        commit(t, q, &self.ws.pose);
+        t.score = score;
+        t.active = true;
+        let (life, ev) = Lifecycle::spawn(score, &self.life, &mut self.ids);
+        t.life = life;
+        self.events.extend(ev);
+    }
+}
+
+fn weights(f: &FitConfig, size_px: f64) -> Weights {
+    Weights {
+        sigma_px: (f.sigma * size_px).max(f.sigma_min_px),
+        w_limits: f.w_limits,
+        w_accel: f.w_accel,
+        w_pose: f.w_pose,
+    }
+}
+
+/// Rebuilds a track's skeleton for a new stature, keeping its floor alignment.
+fn set_stature(t: &mut Track, cam: &Camera, h: f64) {
+    t.skel = Skeleton::new(BodyDims::from_stature(h));
+    if let Some(f) = cam.floor {
+        t.skel.base = Skeleton::base_for_up(f.up);
+    }
+    t.height_m = h;
+}
+
+/// Adds this frame's height sample while the estimate is not frozen.
+fn refine_height(cam: &Camera, cfg: &TrackingConfig, t: &mut Track, obs: &Observation) {
+    if !cfg.personalize_skeleton || t.height.is_frozen() {
+        return;
+    }
+    let sample = cam
+        .floor
+        .as_ref()
+        .and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height));
+    t.height.add(sample);
+    if let Some(h) = t.height.estimate(cfg.min_height_m, cfg.max_height_m) {
+        if (h - t.height_m).abs() > 1e-3 {
+            set_stature(t, cam, h);
+        }
+    }
+}
+
+/// Stores a fitted pose and shifts the history.
+fn commit(t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
+    if t.fitted > 0 {
+        t.q2 = t.q1;
+        t.q1 = t.q;
+    }
+    t.q = q;
+    if t.fitted == 0 {
+        t.q1 = q;
+        t.q2 = q;
+    }
+    t.fitted += 1;
+    for k in 0..NUM_KEYPOINTS {
+        t.sites[k] = t.skel.site(pose, k);
+    }
+}
+
+/// Constant-velocity prediction of `t` for this frame and its projection.
+fn predict(cam: &Camera, t: &mut Track, pose: &mut Pose) {
+    for d in 0..NUM_DOFS {
+        t.q_pred[d] = 2.0 * t.q[d] - t.q1[d];
+    }
+    // The history is one frame behind if the track coasted: q1 == q then.
+    t.skel.forward(&t.q_pred, pose);
+    for k in 0..NUM_KEYPOINTS {
+        let p = t.skel.site(pose, k);
+        t.pred_ok[k] = p.z > 0.05;
+        t.pred_uv[k] = if t.pred_ok[k] {
+            cam.project(p)
+        } else {
+            DVec2::ZERO
+        };
+    }
+    let mid = |a: usize, b: usize| (t.pred_uv[a] + t.pred_uv[b]) * 0.5;
+    let torso = mid(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
+        .distance(mid(coco::LEFT_HIP, coco::RIGHT_HIP));
+    t.pred_size = torso.max(5.0);
+}
+
+/// Paper eq. 4, normalised: the confidence-weighted mean distance between the
+/// track's predicted keypoints and the detection's, over the track's 2D torso
+/// length; also for the left/right mirrored detection. Returns the smaller
+/// cost and whether it was the mirrored one.
+fn association_cost(t: &Track, obs: &Observation) -> (f64, bool) {
+    let cost = |mirror: bool| {
+        let (mut sum, mut wsum, mut n) = (0.0, 0.0, 0);
+        for k in 0..NUM_KEYPOINTS {
+            let src = if mirror { MIRROR[k] } else { k };
+            let c = obs.conf[src];
+            if c <= 0.0 || !t.pred_ok[k] {
+                continue;
+            }
+            sum += c * t.pred_uv[k].distance(obs.uv[src]);
+            wsum += c;
+            n += 1;
+        }
+        if n < MIN_SHARED {
+            f64::INFINITY
+        } else {
+            sum / wsum / t.pred_size
+        }
+    };
+    let (plain, mirrored) = (cost(false), cost(true));
+    // Prefer the detection as given unless mirroring is clearly better.
+    if mirrored < 0.7 * plain {
+        (mirrored, true)
+    } else {
+        (plain, false)
+    }
+}
+
+fn mirrored(o: &Observation) -> Observation {
+    let mut m = *o;
+    for k in 0..NUM_KEYPOINTS {
+        m.uv[k] = o.uv[MIRROR[k]];
+        m.conf[k] = o.conf[MIRROR[k]];
+    }
+    m
+}
