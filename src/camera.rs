@@ -284,16 +284,14 @@ impl Floor {
         (denom.abs() > 1e-12 && t > 0.0).then(|| ray * t)
     }
 
-    /// `R` with `world = R * cam`: rows are world x (right, horizontal), y (up),
-    /// z (forward, horizontal) in camera coordinates. Since the camera frame is
-    /// right-handed (y down), this world frame (x right, y up, z forward, as in
-    /// Unity) is left-handed: `R` is orthogonal with determinant -1, so its
-    /// inverse is `R^T`, but it must not be turned into a quaternion.
+    /// The rotation `R` with `world = R * cam` into a right-handed world frame
+    /// (OpenGL convention): x right and y up, z horizontal pointing back from
+    /// the scene towards the camera. Rows are those axes in camera coordinates.
     pub fn camera_to_world(&self) -> DMat3 {
         let y = self.up.normalize();
-        let z = (DVec3::Z - y * y.z).try_normalize().unwrap_or(DVec3::Z);
-        let x = z.cross(y);
-        DMat3::from_cols(x, y, z).transpose()
+        let forward = (DVec3::Z - y * y.z).try_normalize().unwrap_or(DVec3::Z);
+        let x = forward.cross(y);
+        DMat3::from_cols(x, y, -forward).transpose()
     }
 }
 
@@ -458,19 +456,19 @@ mod tests {
     #[test]
     fn camera_to_world_axes() {
         let level = Floor::from_mounting(1.5, 0.0, 0.0).camera_to_world();
-        assert!(level.abs_diff_eq(DMat3::from_diagonal(DVec3::new(1.0, -1.0, 1.0)), 1e-12));
+        assert!(level.abs_diff_eq(DMat3::from_diagonal(DVec3::new(1.0, -1.0, -1.0)), 1e-12));
         for (pitch, roll) in [(25.0, 0.0), (-10.0, 15.0), (40.0, -30.0)] {
             let f = Floor::from_mounting(2.2, pitch, roll);
             let r = f.camera_to_world();
             assert!((r * f.up).abs_diff_eq(DVec3::Y, 1e-12));
             assert!((r * r.transpose()).abs_diff_eq(DMat3::IDENTITY, 1e-12));
-            assert!((r.determinant() + 1.0).abs() < 1e-12); // left-handed world
-            assert!((r * DVec3::X).x > 0.0 && (r * DVec3::Z).z > 0.0);
+            assert!((r.determinant() - 1.0).abs() < 1e-12); // a proper rotation
+            assert!((r * DVec3::X).x > 0.0 && (r * DVec3::Z).z < 0.0);
             if pitch > 0.0 {
                 // Optical axis hits the floor straight ahead: world y = 0, x = 0.
                 let hit = f.intersect(DVec3::Z, 0.0).expect("looks down");
                 let w = r * hit + DVec3::new(0.0, f.camera_height, 0.0);
-                assert!(w.y.abs() < 1e-9 && w.x.abs() < 1e-9 && w.z > 0.0, "{w}");
+                assert!(w.y.abs() < 1e-9 && w.x.abs() < 1e-9 && w.z < 0.0, "{w}");
             }
         }
     }

@@ -87,9 +87,9 @@ impl Tracker {
         let t = &cfg.tracking;
         let n = t.max_persons;
         let skel = Skeleton::new(BodyDims::from_stature(t.default_height_m));
-        let blank = Track {
+        let blank = || Track {
             life: Lifecycle::new_candidate(),
-            skel,
+            skel: skel.clone(),
             q: [0.0; NUM_DOFS],
             q1: [0.0; NUM_DOFS],
             q2: [0.0; NUM_DOFS],
@@ -112,7 +112,8 @@ impl Tracker {
             },
             life: LifecycleParams::from(t),
             ids: IdAllocator::new(),
-            tracks: vec![blank; n],
+            // Built one by one: a clone would drop the buffers' capacity.
+            tracks: (0..n).map(|_| blank()).collect(),
             assigner: Assigner::new(n.max(MAX_DETECTIONS)),
             obs: vec![Observation::default(); MAX_DETECTIONS],
             scores: vec![0.0; MAX_DETECTIONS],

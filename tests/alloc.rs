@@ -1,0 +1,115 @@
+//! The tracking/fitting path performs no heap allocation per frame after
+//! warm-up: a counting global allocator watches `Tracker::step` over frames
+//! with two moving people (births, fits, association, a swap and a death).
+
+use glam::DVec3;
+use mocapd::body::skeleton::dof;
+use mocapd::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
+use mocapd::camera::Camera;
+use mocapd::config::Config;
+use mocapd::formats::DetPerson;
+use mocapd::track::Tracker;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+struct Counting;
+static COUNT: AtomicUsize = AtomicUsize::new(0);
+static ARMED: AtomicBool = AtomicBool::new(false);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            COUNT.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if ARMED.load(Ordering::Relaxed) {
+            COUNT.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const CONFIG: &str =
+    "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n\
+                      height_m = 1.6\npitch_deg = 10.0\n";
+
+/// Frame `n` of a scene: person A walks sideways, person B stands and waves,
+/// and leaves the scene (stops being detected) at frame 60.
+fn frame(cam: &Camera, n: usize) -> Vec<DetPerson> {
+    let floor = cam.floor.unwrap();
+    let mut out = Vec::new();
+    for (who, h, x0, z) in [(0, 1.8, -1.0, 4.0), (1, 1.6, 1.2, 5.5)] {
+        if who == 1 && n >= 60 {
+            continue;
+        }
+        let mut skel = Skeleton::new(BodyDims::from_stature(h));
+        skel.base = Skeleton::base_for_up(floor.up);
+        let t = n as f64 / 30.0;
+        let ground = -floor.up * floor.camera_height
+            + skel.base * DVec3::new(x0 + if who == 0 { 0.5 * t } else { 0.0 }, 0.0, z);
+        let root = ground + floor.up * skel.dims.hip_height;
+        let mut q = [0.0; NUM_DOFS];
+        q[dof::TX] = root.x;
+        q[dof::TY] = root.y;
+        q[dof::TZ] = root.z;
+        q[dof::L_SHOULDER + 1] = -0.5 - 0.5 * (t * 3.0).sin();
+        q[dof::L_ELBOW] = -0.5;
+        let mut pose = Pose::default();
+        skel.forward(&q, &mut pose);
+        let mut keypoints: Vec<[f64; 3]> = (0..17)
+            .map(|k| {
+                let uv = cam.project_raw(skel.site(&pose, k));
+                [uv.x, uv.y, 0.9]
+            })
+            .collect();
+        if n % 17 == 5 {
+            keypoints.swap(5, 6); // a partial left/right confusion
+        }
+        out.push(DetPerson {
+            score: 0.85,
+            keypoints,
+        });
+    }
+    out
+}
+
+#[test]
+fn tracker_step_does_not_allocate_after_warm_up() {
+    let cfg = Config::from_toml(CONFIG, "alloc.toml").unwrap();
+    let cam = Camera::from_config(&cfg.camera);
+    let frames: Vec<Vec<DetPerson>> = (0..120).map(|n| frame(&cam, n)).collect();
+    let mut tracker = Tracker::new(&cfg);
+    for f in &frames[..10] {
+        tracker.step(f);
+    }
+    assert_eq!(
+        tracker.confirmed().count(),
+        2,
+        "both people tracked after warm-up"
+    );
+    COUNT.store(0, Ordering::SeqCst);
+    ARMED.store(true, Ordering::SeqCst);
+    let mut counts = [0usize; 2];
+    for (i, f) in frames[10..].iter().enumerate() {
+        tracker.step(f);
+        counts[usize::from(i >= 50)] =
+            counts[usize::from(i >= 50)].max(tracker.confirmed().count());
+    }
+    ARMED.store(false, Ordering::SeqCst);
+    let allocations = COUNT.load(Ordering::SeqCst);
+    assert_eq!(counts[0], 2);
+    assert_eq!(
+        tracker.confirmed().count(),
+        1,
+        "person B was deleted after leaving"
+    );
+    assert_eq!(allocations, 0, "heap allocations during 110 tracked frames");
+}
