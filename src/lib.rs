@@ -2,6 +2,10 @@
 //! Elhayek et al., "Fully Automatic Multi-person Human Motion Capture for VR
 //! Applications". The library holds everything; `src/main.rs` is a thin CLI.
 
+// Numeric code here indexes several parallel fixed-size arrays (per DOF, per
+// keypoint) by one index; iterator zips of three or four arrays read worse.
+#![allow(clippy::needless_range_loop)]
+
 pub mod body;
 pub mod camera;
 pub mod coco;
