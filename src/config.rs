@@ -152,9 +152,9 @@ pub const MAX_PERSONS: usize = 32;
 impl Config {
     /// Parses TOML text; `path` names the source in messages.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
-        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        let cfg: Config = parse(text).map_err(|message| ConfigError::Parse {
             path: path.to_string(),
-            message: one_line(&e.to_string()),
+            message,
         })?;
         let problems = cfg.validate();
         if problems.is_empty() {
@@ -335,13 +335,31 @@ fn range_u(p: &mut Vec<String>, key: &str, v: u32, lo: u32, hi: u32) {
     }
 }
 
-/// toml's messages span several lines with a source excerpt; keep them on one.
-fn one_line(s: &str) -> String {
-    s.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && *l != "|")
-        .collect::<Vec<_>>()
-        .join(" ")
+/// Deserialises, naming the line and the key path of a fault.
+fn parse(text: &str) -> Result<Config, String> {
+    let de = toml::Deserializer::parse(text).map_err(|e| describe(text, &e, ""))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let at = if path == "." {
+            String::new()
+        } else {
+            format!(" at `{path}`")
+        };
+        describe(text, e.inner(), &at)
+    })
+}
+
+fn describe(text: &str, e: &toml::de::Error, at: &str) -> String {
+    let line = e.span().map(|s| {
+        format!(
+            "line {}",
+            text[..s.start.min(text.len())].matches('\n').count() + 1
+        )
+    });
+    match line {
+        Some(l) => format!("{l}{at}: {}", e.message().trim()),
+        None => format!("{}{at}", e.message().trim()),
+    }
 }
 
 #[cfg(test)]
