@@ -6,6 +6,7 @@
 // keypoint) by one index; iterator zips of three or four arrays read worse.
 #![allow(clippy::needless_range_loop)]
 
+pub mod bench;
 pub mod body;
 pub mod camera;
 pub mod coco;
@@ -14,4 +15,5 @@ pub mod error;
 pub mod fit;
 pub mod formats;
 pub mod offline;
+pub mod sim;
 pub mod track;

@@ -39,6 +39,34 @@ enum Command {
     },
     /// Validates a config and prints every problem with its key path.
     CheckConfig { file: PathBuf },
+    /// Writes a synthetic benchmark scene: detections, ground truth, camera config.
+    Sim {
+        /// walk, distorted or crossing.
+        #[arg(long, default_value = "walk")]
+        scenario: String,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Detector noise level (1 = default, 0 = perfect detections).
+        #[arg(long, default_value_t = 1.0)]
+        noise: f64,
+        /// Detections JSONL, `-` for stdout.
+        #[arg(long)]
+        detections: String,
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Where to write the scene's `[camera]` config.
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Scores a poses stream against a simulated scene's ground truth.
+    Eval {
+        #[arg(long)]
+        config: PathBuf,
+        #[arg(long)]
+        truth: String,
+        #[arg(long)]
+        poses: String,
+    },
 }
 
 fn main() -> ExitCode {
@@ -95,7 +123,87 @@ fn run(cmd: Command) -> Result<(), Error> {
             Ok(())
         }
         Command::CheckConfig { file } => check_config(&file),
+        Command::Sim {
+            scenario,
+            seed,
+            noise,
+            detections,
+            truth,
+            config,
+        } => sim(&scenario, seed, noise, &detections, truth, config),
+        Command::Eval {
+            config,
+            truth,
+            poses,
+        } => {
+            let cfg = Config::load(&config)?;
+            let truth: Vec<mocapd::sim::TruthFrame> = read_jsonl(&truth)?;
+            let poses: Vec<mocapd::formats::PoseFrame> = read_jsonl(&poses)?;
+            let cam = mocapd::camera::Camera::from_config(&cfg.camera);
+            print!("{}", mocapd::sim::evaluate(&cam, &truth, &poses));
+            Ok(())
+        }
     }
+}
+
+fn sim(
+    scenario: &str,
+    seed: u64,
+    noise: f64,
+    detections: &str,
+    truth: Option<PathBuf>,
+    config: Option<PathBuf>,
+) -> Result<(), Error> {
+    let scenario: mocapd::sim::Scenario = scenario.parse().map_err(|_| {
+        Error::Usage(format!(
+            "--scenario {scenario}: use walk, distorted or crossing"
+        ))
+    })?;
+    if !(noise.is_finite() && (0.0..=10.0).contains(&noise)) {
+        return Err(Error::Usage(format!("--noise {noise}: must be in [0, 10]")));
+    }
+    let scene = mocapd::sim::generate(scenario, seed, noise);
+    write_jsonl(detections, &scene.detections)?;
+    if let Some(p) = truth {
+        write_jsonl(&p.display().to_string(), &scene.truth)?;
+    }
+    if let Some(p) = config {
+        std::fs::write(&p, &scene.camera_toml)
+            .map_err(|e| Error::io(format!("cannot write {}", p.display()), e))?;
+    }
+    Ok(())
+}
+
+fn write_jsonl<T: serde::Serialize>(path: &str, items: &[T]) -> Result<(), Error> {
+    let mut out = open_output(path)?;
+    for it in items {
+        serde_json::to_writer(&mut out, it)
+            .map_err(|e| Error::io(format!("writing {path}"), e.into()))?;
+        out.write_all(b"\n")
+            .map_err(|e| Error::io(format!("writing {path}"), e))?;
+    }
+    out.flush()
+        .map_err(|e| Error::io(format!("writing {path}"), e))
+}
+
+fn read_jsonl<T: serde::de::DeserializeOwned>(path: &str) -> Result<Vec<T>, Error> {
+    let input = open_input(path)?;
+    let mut v = Vec::new();
+    for (i, line) in input.lines().enumerate() {
+        let line = line.map_err(|e| Error::io(format!("reading {path}"), e))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let item = serde_json::from_str(&line).map_err(|e| {
+            Error::Input(mocapd::formats::InputError::Bad {
+                source_name: path.to_string(),
+                line: i + 1,
+                message: e.to_string(),
+            })
+        })?;
+        v.push(item);
+    }
+    Ok(v)
 }
 
 fn check_config(file: &Path) -> Result<(), Error> {

@@ -58,6 +58,8 @@ pub struct TrackerStats {
     pub dropped_detections: u64,
     pub births_refused_full: u64,
     pub swaps_fixed: u64,
+    /// Persons fitted (matched or born) in the last step.
+    pub fitted_last_step: usize,
 }
 
 pub struct Tracker {
@@ -156,6 +158,7 @@ impl Tracker {
     pub fn step(&mut self, persons: &[DetPerson]) {
         self.events.clear();
         self.stats.frames += 1;
+        self.stats.fitted_last_step = 0;
         let nd = self.load_detections(persons);
         for t in self.tracks.iter_mut().filter(|t| t.active) {
             predict(&self.cam, t, &mut self.ws.pose);
@@ -252,6 +255,7 @@ impl Tracker {
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
         let w = self.weights(self.tracks[i].pred_size);
         let iterations = self.fit_cfg.iterations;
+        self.stats.fitted_last_step += 1;
         let t = &mut self.tracks[i];
         t.score = score;
         refine_height(&self.cam, &self.track_cfg, t, obs);
