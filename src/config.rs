@@ -127,6 +127,8 @@ pub struct FitConfig {
     pub w_accel: f64,
     /// Weight of the pull towards a neutral standing posture.
     pub w_pose: f64,
+    /// Weight of the foot-contact term (used when the floor plane is known).
+    pub w_floor: f64,
     /// "gauss-newton" (default) or "gradient" (the paper's plain gradient ascent).
     pub solver: String,
 }
@@ -141,6 +143,7 @@ impl Default for FitConfig {
             w_limits: 0.1,
             w_accel: 0.05,
             w_pose: 0.01,
+            w_floor: 0.3,
             solver: "gauss-newton".into(),
         }
     }
@@ -302,6 +305,7 @@ impl Config {
             ("fit.w_limits", f.w_limits),
             ("fit.w_accel", f.w_accel),
             ("fit.w_pose", f.w_pose),
+            ("fit.w_floor", f.w_floor),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 p.push(format!("{k} = {v} must be a finite number >= 0"));

@@ -4,7 +4,8 @@
 //! E(q) = sum_k c_k (1 - exp(-|proj(site_k(q)) - j_k|^2 / sigma^2))   (fit, eq. 5)
 //!      + w_L sum_d (s_L * violation_d)^2                                (joint limits)
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration)
-//!      + w_P sum_d (q_d - neutral_d)^2                                  (pose prior)
+//!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior)
+//!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact)
 //!
 //! Maximising the paper's E_fit - w_L E_L - w_A E_A is minimising this. The
 //! Gaussian-kernel term is the Welsch robust loss; its Gauss-Newton form is
@@ -12,11 +13,11 @@
 //! sigma^2 per keypoint. `q_pred` is the constant-velocity prediction
 //! 2 q[t-1] - q[t-2], so (q - q_pred) is the parameters' acceleration.
 
-use crate::body::skeleton::{dof, is_articulated, LIMITS};
+use crate::body::skeleton::{dof, LIMITS};
 use crate::body::{Pose, Skeleton, NUM_DOFS};
-use crate::camera::Camera;
-use crate::coco::NUM_KEYPOINTS;
-use glam::DVec2;
+use crate::camera::{Camera, Floor};
+use crate::coco::{self, NUM_KEYPOINTS};
+use glam::{DVec2, DVec3};
 use nalgebra::{SMatrix, SVector};
 
 pub type Mat = SMatrix<f64, NUM_DOFS, NUM_DOFS>;
@@ -24,8 +25,11 @@ pub type Vector = SVector<f64, NUM_DOFS>;
 
 /// Stiffness of the joint-limit penalty per radian of violation.
 const LIMIT_SCALE: f64 = 30.0;
-/// Acceleration scale of a translation DOF per metre (rotations: per radian).
-const TRANSLATION_SCALE: f64 = 10.0;
+/// Acceleration scales: per metre of a root translation, per radian of a rotation.
+const ACCEL_TRANSLATION: f64 = 30.0;
+const ACCEL_ROTATION: f64 = 5.0;
+/// Floor-contact scale per metre of the standing ankle's height error.
+const FLOOR_SCALE: f64 = 10.0;
 
 /// One person's 2D evidence in ideal (undistorted) pixels.
 #[derive(Debug, Clone, Copy)]
@@ -51,6 +55,7 @@ pub struct Weights {
     pub w_limits: f64,
     pub w_accel: f64,
     pub w_pose: f64,
+    pub w_floor: f64,
 }
 
 /// The neutral standing posture the pose prior pulls towards.
@@ -62,11 +67,23 @@ pub fn neutral(d: usize) -> f64 {
     }
 }
 
+/// Relative stiffness of the pose prior per DOF: the trunk stays upright
+/// (pelvis lean, spine, neck) more firmly than the limbs move freely.
+fn pose_scale(d: usize) -> f64 {
+    match d {
+        dof::PITCH | dof::ROLL => 3.0,
+        _ if (dof::SPINE..dof::SPINE + 3).contains(&d) => 2.0,
+        _ if (dof::NECK..dof::NECK + 3).contains(&d) => 1.0,
+        _ if d >= dof::SPINE => 0.5,
+        _ => 0.0,
+    }
+}
+
 fn accel_scale(d: usize) -> f64 {
     if d <= dof::TZ {
-        TRANSLATION_SCALE
+        ACCEL_TRANSLATION
     } else {
-        1.0
+        ACCEL_ROTATION
     }
 }
 
@@ -90,6 +107,8 @@ pub struct Problem<'a> {
     /// false for a new track: no acceleration term yet.
     pub use_accel: bool,
     pub w: Weights,
+    /// The floor and the person's ankle height, when the floor is known.
+    pub floor: Option<(Floor, f64)>,
 }
 
 impl Problem<'_> {
@@ -110,24 +129,50 @@ impl Problem<'_> {
             let r2 = (self.cam.project(p) - self.obs.uv[k]).length_squared();
             e += c * (1.0 - (-r2 * inv_s2).exp());
         }
+        if let Some((r, _, _)) = self.floor_residual(pose) {
+            e += self.w.w_floor * (FLOOR_SCALE * r).powi(2);
+        }
         e + self.prior_energy(q)
     }
 
     fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
         let mut e = 0.0;
         for d in 0..NUM_DOFS {
-            let v = violation(d, q[d]) * LIMIT_SCALE;
-            e += self.w.w_limits * v * v;
-            if self.use_accel {
-                let a = (q[d] - self.q_pred[d]) * accel_scale(d);
-                e += self.w.w_accel * a * a;
-            }
-            if is_articulated(d) {
-                let p = q[d] - neutral(d);
-                e += self.w.w_pose * p * p;
+            for (k, r) in self.diagonal_terms(q, d) {
+                e += k * r * r;
             }
         }
         e
+    }
+
+    /// The quadratic per-DOF terms `k * r^2` (limits, acceleration, pose) of `q[d]`.
+    fn diagonal_terms(&self, q: &[f64; NUM_DOFS], d: usize) -> [(f64, f64); 3] {
+        let w = &self.w;
+        let limit = (w.w_limits * LIMIT_SCALE * LIMIT_SCALE, violation(d, q[d]));
+        let accel = if self.use_accel {
+            (
+                w.w_accel * accel_scale(d) * accel_scale(d),
+                q[d] - self.q_pred[d],
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let p = pose_scale(d);
+        let pose = (w.w_pose * p * p, q[d] - neutral(d));
+        [limit, accel, pose]
+    }
+
+    /// The standing (lower) ankle's height error, that ankle and the floor's
+    /// up vector, if a floor is known.
+    fn floor_residual(&self, pose: &Pose) -> Option<(f64, usize, DVec3)> {
+        let (floor, ankle_h) = self.floor?;
+        let (l, r) = (coco::LEFT_ANKLE, coco::RIGHT_ANKLE);
+        let (hl, hr) = (
+            floor.height_of(self.skel.site(pose, l)),
+            floor.height_of(self.skel.site(pose, r)),
+        );
+        let (h, k) = if hl <= hr { (hl, l) } else { (hr, r) };
+        Some((h - ankle_h, k, floor.up))
     }
 
     /// Gauss-Newton normal equations at `q` (FK `pose`): `h` ~ Hessian / 2,
@@ -179,21 +224,29 @@ impl Problem<'_> {
                 h[(b, a)] = h[(a, b)];
             }
         }
+        if let Some((r, k, up)) = self.floor_residual(pose) {
+            let mut j = [0.0; NUM_DOFS];
+            let mask = self.skel.dof_mask[self.skel.site_node[k]];
+            for d in 0..NUM_DOFS {
+                if mask & (1 << d) != 0 {
+                    j[d] = up.dot(self.skel.site_derivative(pose, k, d)) * FLOOR_SCALE;
+                }
+            }
+            let (w, r) = (self.w.w_floor, r * FLOOR_SCALE);
+            for a in 0..NUM_DOFS {
+                if j[a] == 0.0 {
+                    continue;
+                }
+                g[a] += w * j[a] * r;
+                for b in 0..NUM_DOFS {
+                    h[(a, b)] += w * j[a] * j[b];
+                }
+            }
+        }
         for d in 0..NUM_DOFS {
-            let viol = violation(d, q[d]);
-            if viol != 0.0 {
-                let s2 = self.w.w_limits * LIMIT_SCALE * LIMIT_SCALE;
-                h[(d, d)] += s2;
-                g[d] += s2 * viol;
-            }
-            if self.use_accel {
-                let s2 = self.w.w_accel * accel_scale(d) * accel_scale(d);
-                h[(d, d)] += s2;
-                g[d] += s2 * (q[d] - self.q_pred[d]);
-            }
-            if is_articulated(d) {
-                h[(d, d)] += self.w.w_pose;
-                g[d] += self.w.w_pose * (q[d] - neutral(d));
+            for (k, r) in self.diagonal_terms(q, d) {
+                h[(d, d)] += k;
+                g[d] += k * r;
             }
         }
     }

@@ -185,6 +185,7 @@ mod tests {
             w_limits: 0.1,
             w_accel: 0.05,
             w_pose: 0.001,
+            w_floor: 0.0,
         };
         let prob = Problem {
             skel: &skel,
@@ -193,6 +194,7 @@ mod tests {
             q_pred: &truth,
             use_accel: false,
             w,
+            floor: None,
         };
         let mut q = truth;
         q[dof::TX] += 0.1;
@@ -218,6 +220,7 @@ mod tests {
             w_limits: 0.1,
             w_accel: 0.05,
             w_pose: 0.001,
+            w_floor: 0.0,
         };
         let prob = Problem {
             skel: &skel,
@@ -226,6 +229,7 @@ mod tests {
             q_pred: &truth,
             use_accel: false,
             w,
+            floor: None,
         };
         let mut start = truth;
         start[dof::TX] += 0.05;

@@ -11,6 +11,7 @@
 use super::assign::Assigner;
 use super::init::{self, HeightEstimator};
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
+use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
 use crate::camera::Camera;
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
@@ -267,6 +268,7 @@ impl Tracker {
             q_pred: &t.q_pred,
             use_accel: t.fitted >= 2,
             w,
+            floor: self.cam.floor.map(|f| (f, t.skel.dims.ankle_height)),
         };
         fit::fit(&prob, &mut q, iterations, self.solver, &mut self.ws);
         commit(t, q, &self.ws.pose);
@@ -306,23 +308,35 @@ impl Tracker {
         refine_height(&self.cam, cfg, t, &obs);
         let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
         let size = init::torso_2d(&obs).unwrap_or(50.0);
-        let w = weights(&self.fit_cfg, size);
-        let mut q = q0;
         let prob = Problem {
             skel: &t.skel,
             cam: &self.cam,
             obs: &obs,
             q_pred: &q0,
             use_accel: false,
-            w,
+            w: weights(&self.fit_cfg, size),
+            floor: self.cam.floor.map(|f| (f, t.skel.dims.ankle_height)),
         };
-        fit::fit(
-            &prob,
-            &mut q,
-            self.fit_cfg.birth_iterations,
-            self.solver,
-            &mut self.ws,
-        );
+        // Design: shoulder order tells facing towards or away from the
+        // camera, but not a profile; a fit from each quarter turn, keeping
+        // the lowest energy, avoids the mirrored local minimum.
+        let mut best = (f64::INFINITY, q0);
+        for turn in [0.0, 0.5, -0.5, 1.0] {
+            let mut q = q0;
+            q[dof::YAW] += turn * std::f64::consts::PI;
+            let st = fit::fit(
+                &prob,
+                &mut q,
+                self.fit_cfg.birth_iterations,
+                self.solver,
+                &mut self.ws,
+            );
+            if st.energy_after < best.0 {
+                best = (st.energy_after, q);
+            }
+        }
+        let q = best.1;
+        t.skel.forward(&q, &mut self.ws.pose);
         t.q = q;
         t.q1 = q;
         t.q2 = q;
@@ -341,6 +355,7 @@ fn weights(f: &FitConfig, size_px: f64) -> Weights {
         w_limits: f.w_limits,
         w_accel: f.w_accel,
         w_pose: f.w_pose,
+        w_floor: f.w_floor,
     }
 }
 
