@@ -141,8 +141,8 @@ impl Default for FitConfig {
             sigma: 0.5,
             sigma_min_px: 4.0,
             w_limits: 0.1,
-            w_accel: 0.05,
-            w_pose: 0.01,
+            w_accel: 0.03,
+            w_pose: 3.0,
             w_floor: 0.3,
             solver: "gauss-newton".into(),
         }

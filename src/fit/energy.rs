@@ -26,8 +26,8 @@ pub type Vector = SVector<f64, NUM_DOFS>;
 /// Stiffness of the joint-limit penalty per radian of violation.
 const LIMIT_SCALE: f64 = 30.0;
 /// Acceleration scales: per metre of a root translation, per radian of a rotation.
-const ACCEL_TRANSLATION: f64 = 30.0;
-const ACCEL_ROTATION: f64 = 5.0;
+const ACCEL_TRANSLATION: f64 = 10.0;
+const ACCEL_ROTATION: f64 = 10.0;
 /// Floor-contact scale per metre of the standing ankle's height error.
 const FLOOR_SCALE: f64 = 10.0;
 
@@ -61,7 +61,8 @@ pub struct Weights {
 /// The neutral standing posture the pose prior pulls towards.
 pub fn neutral(d: usize) -> f64 {
     match d {
-        dof::L_ELBOW | dof::R_ELBOW => -0.25,
+        dof::L_ELBOW | dof::R_ELBOW => -0.5,
+        dof::L_SHOULDER | dof::R_SHOULDER => -0.2,
         dof::L_KNEE | dof::R_KNEE => 0.1,
         _ => 0.0,
     }
@@ -70,11 +71,14 @@ pub fn neutral(d: usize) -> f64 {
 /// Relative stiffness of the pose prior per DOF: the trunk stays upright
 /// (pelvis lean, spine, neck) more firmly than the limbs move freely.
 fn pose_scale(d: usize) -> f64 {
+    use dof::*;
     match d {
-        dof::PITCH | dof::ROLL => 3.0,
-        _ if (dof::SPINE..dof::SPINE + 3).contains(&d) => 2.0,
-        _ if (dof::NECK..dof::NECK + 3).contains(&d) => 1.0,
-        _ if d >= dof::SPINE => 0.5,
+        PITCH | ROLL => 3.0,
+        _ if (SPINE..SPINE + 3).contains(&d) => 2.0,
+        _ if (NECK..NECK + 3).contains(&d) => 1.0,
+        // Twists of the limbs are hardly visible in 2D: hold them firmly.
+        _ if d == L_SHOULDER + 2 || d == R_SHOULDER + 2 || d == L_HIP + 2 || d == R_HIP + 2 => 1.5,
+        _ if d >= SPINE => 0.5,
         _ => 0.0,
     }
 }
@@ -148,7 +152,13 @@ impl Problem<'_> {
     /// The quadratic per-DOF terms `k * r^2` (limits, acceleration, pose) of `q[d]`.
     fn diagonal_terms(&self, q: &[f64; NUM_DOFS], d: usize) -> [(f64, f64); 3] {
         let w = &self.w;
-        let limit = (w.w_limits * LIMIT_SCALE * LIMIT_SCALE, violation(d, q[d]));
+        // Inactive inside the limits: no curvature either.
+        let v = violation(d, q[d]);
+        let limit = if v != 0.0 {
+            (w.w_limits * LIMIT_SCALE * LIMIT_SCALE, v)
+        } else {
+            (0.0, 0.0)
+        };
         let accel = if self.use_accel {
             (
                 w.w_accel * accel_scale(d) * accel_scale(d),
@@ -287,7 +297,9 @@ mod tests {
                 w_limits: 0.1,
                 w_accel: 0.05,
                 w_pose: 0.01,
+                w_floor: 0.3,
             },
+            floor: Some((Floor::from_mounting(1.5, 10.0, 0.0), 0.07)),
         };
         let (mut h, mut g) = (Mat::zeros(), Vector::zeros());
         p.normal_equations(&q, &pose, &mut h, &mut g);

@@ -169,13 +169,21 @@ impl HeightEstimator {
     }
 }
 
+fn point_in_image(cam: &Camera, p: DVec3) -> bool {
+    p.z > 0.05 && cam.in_image(cam.distort(cam.project(p)))
+}
+
 /// Whether at least `min` of the skeleton's projected sites fall in the image.
 pub fn sites_in_image(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS], min: usize) -> bool {
-    sites
-        .iter()
-        .filter(|p| p.z > 0.05 && cam.in_image(cam.distort(cam.project(**p))))
-        .count()
-        >= min
+    sites.iter().filter(|p| point_in_image(cam, **p)).count() >= min
+}
+
+/// Whether a person counts as in view: the body centre (mid-hip) is in the
+/// image and so are at least 8 of its 17 points. People at the image border
+/// are still tracked, but only counted once this holds.
+pub fn in_view(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS]) -> bool {
+    let root = (sites[coco::LEFT_HIP] + sites[coco::RIGHT_HIP]) * 0.5;
+    point_in_image(cam, root) && sites_in_image(cam, sites, 8)
 }
 
 #[cfg(test)]

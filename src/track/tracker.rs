@@ -50,6 +50,8 @@ pub struct Track {
     pred_size: f64,
     q_pred: [f64; NUM_DOFS],
     active: bool,
+    /// Body centre and most points inside the image (see `init::in_view`).
+    pub in_view: bool,
 }
 
 /// Counters of the run.
@@ -106,6 +108,7 @@ impl Tracker {
             pred_size: 1.0,
             q_pred: [0.0; NUM_DOFS],
             active: false,
+            in_view: false,
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -138,11 +141,11 @@ impl Tracker {
         &self.cam
     }
 
-    /// Confirmed tracks, in slot order.
+    /// Confirmed tracks in view (counted and reported), in slot order.
     pub fn confirmed(&self) -> impl Iterator<Item = &Track> {
         self.tracks
             .iter()
-            .filter(|t| t.active && t.life.is_confirmed())
+            .filter(|t| t.active && t.life.is_confirmed() && t.in_view)
     }
 
     /// How many ids were handed out so far.
@@ -271,7 +274,7 @@ impl Tracker {
             floor: self.cam.floor.map(|f| (f, t.skel.dims.ankle_height)),
         };
         fit::fit(&prob, &mut q, iterations, self.solver, &mut self.ws);
-        commit(t, q, &self.ws.pose);
+        commit(&self.cam, t, q, &self.ws.pose);
     }
 
     /// No detection for track `i`: hold its pose; end it if it left the image.
@@ -337,10 +340,7 @@ impl Tracker {
         }
         let q = best.1;
         t.skel.forward(&q, &mut self.ws.pose);
-        t.q = q;
-        t.q1 = q;
-        t.q2 = q;
-        commit(t, q, &self.ws.pose);
+        commit(&self.cam, t, q, &self.ws.pose);
         t.score = score;
         t.active = true;
         let (life, ev) = Lifecycle::spawn(score, &self.life, &mut self.ids);
@@ -386,7 +386,7 @@ fn refine_height(cam: &Camera, cfg: &TrackingConfig, t: &mut Track, obs: &Observ
 }
 
 /// Stores a fitted pose and shifts the history.
-fn commit(t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
+fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
     if t.fitted > 0 {
         t.q2 = t.q1;
         t.q1 = t.q;
@@ -400,6 +400,7 @@ fn commit(t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
     for k in 0..NUM_KEYPOINTS {
         t.sites[k] = t.skel.site(pose, k);
     }
+    t.in_view = init::in_view(cam, &t.sites);
 }
 
 /// Constant-velocity prediction of `t` for this frame and its projection.
