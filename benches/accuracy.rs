@@ -7,6 +7,14 @@
 use mocapd::bench::{quantile, run_scene, scene_config};
 use mocapd::sim::{generate, Report, Scenario};
 
+/// The paper's optimiser: plain gradient steps, fixed narrow kernel.
+macro_rules! paper_optimiser {
+    () => {
+        "[fit]\nsolver = \"gradient\"\niterations = 30\nbirth_iterations = 100\nanneal = 1.0\nbirth_anneal = 1.0\n"
+    };
+}
+const PAPER_OPTIMISER: &str = paper_optimiser!();
+
 fn main() {
     let extra = std::env::var("MOCAPD_BENCH_EXTRA")
         .unwrap_or_default()
@@ -22,6 +30,11 @@ fn main() {
             "[tracking]\npersonalize_skeleton = false\n",
         ),
         ("no localisation", "[tracking]\nlocalize_init = false\n"),
+        ("paper optimiser", PAPER_OPTIMISER),
+        (
+            "paper opt, no loc.",
+            concat!("[tracking]\nlocalize_init = false\n", paper_optimiser!()),
+        ),
     ];
     println!(
         "{:<10} {:<19} {:>6} {:>6} {:>7} {:>7} {:>7} {:>6} {:>4} {:>6} {:>6} {:>7}",

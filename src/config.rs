@@ -117,6 +117,11 @@ pub struct FitConfig {
     pub iterations: u32,
     /// Iterations for the first fit of a new track.
     pub birth_iterations: u32,
+    /// Kernel width multiplier at the first iteration of a frame's fit,
+    /// narrowing to 1 by half the iterations (graduated non-convexity).
+    pub anneal: f64,
+    /// The same for a new track's first fit.
+    pub birth_anneal: f64,
     /// Width of the Gaussian kernel as a fraction of the person's 2D torso length.
     pub sigma: f64,
     /// Smallest kernel width in pixels.
@@ -138,6 +143,8 @@ impl Default for FitConfig {
         FitConfig {
             iterations: 6,
             birth_iterations: 30,
+            anneal: 2.0,
+            birth_anneal: 4.0,
             sigma: 0.5,
             sigma_min_px: 4.0,
             w_limits: 0.1,
@@ -300,6 +307,14 @@ impl Config {
             MAX_ITERATIONS,
         );
         positive(&mut p, "fit.sigma", f.sigma);
+        for (k, v) in [
+            ("fit.anneal", f.anneal),
+            ("fit.birth_anneal", f.birth_anneal),
+        ] {
+            if !(v.is_finite() && (1.0..=100.0).contains(&v)) {
+                p.push(format!("{k} = {v} must be in [1, 100]"));
+            }
+        }
         positive(&mut p, "fit.sigma_min_px", f.sigma_min_px);
         for (k, v) in [
             ("fit.w_limits", f.w_limits),

@@ -41,7 +41,7 @@ enum Command {
     CheckConfig { file: PathBuf },
     /// Writes a synthetic benchmark scene: detections, ground truth, camera config.
     Sim {
-        /// walk, distorted or crossing.
+        /// walk, distorted, crossing, or crowd1..crowd6 (N people in view at once).
         #[arg(long, default_value = "walk")]
         scenario: String,
         #[arg(long, default_value_t = 1)]
@@ -156,7 +156,7 @@ fn sim(
 ) -> Result<(), Error> {
     let scenario: mocapd::sim::Scenario = scenario.parse().map_err(|_| {
         Error::Usage(format!(
-            "--scenario {scenario}: use walk, distorted or crossing"
+            "--scenario {scenario}: use walk, distorted, crossing or crowd1..crowd6"
         ))
     })?;
     if !(noise.is_finite() && (0.0..=10.0).contains(&noise)) {

@@ -28,6 +28,8 @@ const LIMIT_SCALE: f64 = 30.0;
 /// Acceleration scales: per metre of a root translation, per radian of a rotation.
 const ACCEL_TRANSLATION: f64 = 10.0;
 const ACCEL_ROTATION: f64 = 10.0;
+const ARM_PRIOR: f64 = 0.15;
+const LEG_PRIOR: f64 = 0.5;
 /// Floor-contact scale per metre of the standing ankle's height error.
 const FLOOR_SCALE: f64 = 10.0;
 
@@ -78,7 +80,8 @@ fn pose_scale(d: usize) -> f64 {
         _ if (NECK..NECK + 3).contains(&d) => 1.0,
         // Twists of the limbs are hardly visible in 2D: hold them firmly.
         _ if d == L_SHOULDER + 2 || d == R_SHOULDER + 2 || d == L_HIP + 2 || d == R_HIP + 2 => 1.5,
-        _ if d >= SPINE => 0.5,
+        _ if (L_SHOULDER..L_HIP).contains(&d) => ARM_PRIOR,
+        _ if d >= L_HIP => LEG_PRIOR,
         _ => 0.0,
     }
 }
@@ -103,6 +106,7 @@ fn violation(d: usize, v: f64) -> f64 {
 }
 
 /// Everything the energy needs besides the parameters.
+#[derive(Clone, Copy)]
 pub struct Problem<'a> {
     pub skel: &'a Skeleton,
     pub cam: &'a Camera,

@@ -6,7 +6,7 @@
 //! LM step that raises the energy is rejected and the damping raised, so the
 //! energy never increases. All state lives in `Workspace`, allocated once.
 
-use super::energy::{Mat, Problem, Vector};
+use super::energy::{Mat, Problem, Vector, Weights};
 use crate::body::{Pose, NUM_DOFS};
 
 /// Which optimiser a fit uses.
@@ -43,98 +43,144 @@ pub struct FitStats {
     pub energy_after: f64,
 }
 
+/// How a fit runs: a fixed number of iterations, and graduated
+/// non-convexity: the kernel starts `anneal` times wider and narrows
+/// geometrically to its width by half the iterations, so keypoints far from
+/// the start pose still pull (a narrow Gaussian kernel gives them no
+/// gradient) while the end result is the robust fit.
+#[derive(Debug, Clone, Copy)]
+pub struct Schedule {
+    pub iterations: u32,
+    pub anneal: f64,
+}
+
+impl Schedule {
+    fn sigma_factor(&self, it: u32) -> f64 {
+        let half = (self.iterations / 2).max(1);
+        if self.anneal <= 1.0 || it >= half {
+            1.0
+        } else {
+            self.anneal.powf(1.0 - it as f64 / half as f64)
+        }
+    }
+}
+
 /// Minimises `prob`'s energy from `q` in place; leaves the FK of the result in
-/// `ws.pose`.
+/// `ws.pose`. Energies in the result are at the nominal kernel width.
 pub fn fit(
     prob: &Problem,
     q: &mut [f64; NUM_DOFS],
-    iterations: u32,
+    schedule: Schedule,
     solver: Solver,
     ws: &mut Workspace,
 ) -> FitStats {
     prob.skel.forward(q, &mut ws.pose);
     let e0 = prob.energy(q, &ws.pose);
-    let e = match solver {
-        Solver::GaussNewton => levenberg_marquardt(prob, q, iterations, ws, e0),
-        Solver::Gradient => gradient_descent(prob, q, iterations, ws, e0),
-    };
+    let mut lambda = 1e-3;
+    let mut step = 0.02;
+    let mut factor = f64::NAN;
+    let mut e = e0;
+    for it in 0..schedule.iterations {
+        let f = schedule.sigma_factor(it);
+        let p = Problem {
+            w: Weights {
+                sigma_px: prob.w.sigma_px * f,
+                ..prob.w
+            },
+            ..*prob
+        };
+        if f != factor {
+            e = p.energy(q, &ws.pose);
+            factor = f;
+        }
+        e = match solver {
+            Solver::GaussNewton => lm_step(&p, q, ws, e, &mut lambda),
+            Solver::Gradient => gradient_step(&p, q, ws, e, &mut step),
+        };
+    }
+    if factor != 1.0 {
+        e = prob.energy(q, &ws.pose);
+    }
     FitStats {
         energy_before: e0,
         energy_after: e,
     }
 }
 
-fn levenberg_marquardt(
+/// One Levenberg-Marquardt step; a step that raises the energy is rejected
+/// and the damping raised. Returns the energy of the (new) `q`.
+fn lm_step(
     prob: &Problem,
     q: &mut [f64; NUM_DOFS],
-    iterations: u32,
     ws: &mut Workspace,
-    mut e: f64,
+    e: f64,
+    lambda: &mut f64,
 ) -> f64 {
-    let mut lambda = 1e-3;
-    for _ in 0..iterations {
-        prob.normal_equations(q, &ws.pose, &mut ws.h, &mut ws.g);
-        let mut a = ws.h;
-        for d in 0..NUM_DOFS {
-            a[(d, d)] += lambda * ws.h[(d, d)] + 1e-9;
-        }
-        let Some(chol) = a.cholesky() else {
-            lambda *= 10.0;
-            continue;
-        };
-        let step = chol.solve(&(-ws.g));
-        let mut trial = *q;
-        for d in 0..NUM_DOFS {
-            trial[d] += step[d];
-        }
-        prob.skel.forward(&trial, &mut ws.trial);
-        let et = prob.energy(&trial, &ws.trial);
-        if et < e {
-            *q = trial;
-            e = et;
-            std::mem::swap(&mut ws.pose, &mut ws.trial);
-            lambda = (lambda / 3.0).max(1e-7);
-        } else {
-            lambda = (lambda * 4.0).min(1e7);
-        }
+    prob.normal_equations(q, &ws.pose, &mut ws.h, &mut ws.g);
+    let mut a = ws.h;
+    for d in 0..NUM_DOFS {
+        a[(d, d)] += *lambda * ws.h[(d, d)] + 1e-9;
     }
-    e
+    let Some(chol) = a.cholesky() else {
+        *lambda *= 10.0;
+        return e;
+    };
+    let delta = chol.solve(&(-ws.g));
+    let mut trial = *q;
+    for d in 0..NUM_DOFS {
+        trial[d] += delta[d];
+    }
+    try_step(prob, q, trial, ws, e, lambda, (1.0 / 3.0, 4.0), (1e-7, 1e7))
 }
 
-/// Plain gradient descent with a step adapted by success/failure (a fixed
-/// step diverges or stalls across the range of depths and kernel widths).
-/// The step is in parameter units; translations get a tenth of it.
-fn gradient_descent(
+/// Accepts `trial` if it lowers the energy; scales `knob` by `on.0` on
+/// success and `on.1` on failure, within `bounds`.
+#[allow(clippy::too_many_arguments)]
+fn try_step(
     prob: &Problem,
     q: &mut [f64; NUM_DOFS],
-    iterations: u32,
+    trial: [f64; NUM_DOFS],
     ws: &mut Workspace,
-    mut e: f64,
+    e: f64,
+    knob: &mut f64,
+    on: (f64, f64),
+    bounds: (f64, f64),
 ) -> f64 {
-    let mut step = 0.02;
-    for _ in 0..iterations {
-        prob.normal_equations(q, &ws.pose, &mut ws.h, &mut ws.g);
-        let norm = ws.g.norm();
-        if norm < 1e-15 {
-            break;
-        }
-        let mut trial = *q;
-        for d in 0..NUM_DOFS {
-            let s = if d < 3 { step * 0.1 } else { step };
-            trial[d] -= s * ws.g[d] / norm;
-        }
-        prob.skel.forward(&trial, &mut ws.trial);
-        let et = prob.energy(&trial, &ws.trial);
-        if et < e {
-            *q = trial;
-            e = et;
-            std::mem::swap(&mut ws.pose, &mut ws.trial);
-            step *= 1.2;
-        } else {
-            step *= 0.5;
-        }
+    prob.skel.forward(&trial, &mut ws.trial);
+    let et = prob.energy(&trial, &ws.trial);
+    if et < e {
+        *q = trial;
+        std::mem::swap(&mut ws.pose, &mut ws.trial);
+        *knob = (*knob * on.0).clamp(bounds.0, bounds.1);
+        et
+    } else {
+        *knob = (*knob * on.1).clamp(bounds.0, bounds.1);
+        e
     }
-    e
+}
+
+/// One step of plain gradient descent (the paper's optimiser), with a step
+/// length adapted by success or failure (a fixed step diverges or stalls
+/// across the range of depths and kernel widths). The step is in parameter
+/// units along the normalised gradient; translations get a tenth of it.
+fn gradient_step(
+    prob: &Problem,
+    q: &mut [f64; NUM_DOFS],
+    ws: &mut Workspace,
+    e: f64,
+    step: &mut f64,
+) -> f64 {
+    prob.normal_equations(q, &ws.pose, &mut ws.h, &mut ws.g);
+    let norm = ws.g.norm();
+    if norm < 1e-15 {
+        return e;
+    }
+    let mut trial = *q;
+    for d in 0..NUM_DOFS {
+        let s = if d < 3 { *step * 0.1 } else { *step };
+        trial[d] -= s * ws.g[d] / norm;
+    }
+    try_step(prob, q, trial, ws, e, step, (1.2, 0.5), (1e-6, 1.0))
 }
 
 #[cfg(test)]
@@ -203,7 +249,16 @@ mod tests {
         q[dof::R_KNEE] -= 0.3;
         let before = mean_error(&skel, &q, &truth);
         let mut ws = Workspace::default();
-        let st = fit(&prob, &mut q, 15, Solver::GaussNewton, &mut ws);
+        let st = fit(
+            &prob,
+            &mut q,
+            Schedule {
+                iterations: 15,
+                anneal: 1.0,
+            },
+            Solver::GaussNewton,
+            &mut ws,
+        );
         let after = mean_error(&skel, &q, &truth);
         assert!(st.energy_after <= st.energy_before);
         assert!(
@@ -236,8 +291,26 @@ mod tests {
         start[dof::L_ELBOW] += 0.3;
         let mut ws = Workspace::default();
         let (mut qg, mut ql) = (start, start);
-        let sg = fit(&prob, &mut qg, 10, Solver::Gradient, &mut ws);
-        let sl = fit(&prob, &mut ql, 10, Solver::GaussNewton, &mut ws);
+        let sg = fit(
+            &prob,
+            &mut qg,
+            Schedule {
+                iterations: 10,
+                anneal: 1.0,
+            },
+            Solver::Gradient,
+            &mut ws,
+        );
+        let sl = fit(
+            &prob,
+            &mut ql,
+            Schedule {
+                iterations: 10,
+                anneal: 1.0,
+            },
+            Solver::GaussNewton,
+            &mut ws,
+        );
         assert!(sg.energy_after < sg.energy_before);
         assert!(sl.energy_after < sg.energy_after, "{sl:?} vs {sg:?}");
     }

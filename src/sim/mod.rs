@@ -1,24 +1,18 @@
 //! Benchmark simulation. This file owns the scenario catalogue: for every
 //! [`Scenario`], its name, duration, camera (as `[camera]` TOML text, so a
-//! scene uses exactly what `mocapd fit` will) and choreography (one
-//! [`Script`] of floor keyframes per person, and the gait and gesture joint
-//! angles people move with). `scene` turns a scenario into ground truth and
-//! noisy detections; `eval` scores poses against the truth.
-//!
-//! Floor coordinates `(a, b)` are metres: `a` lateral (positive to the
-//! camera's right), `b` forward along the floor from the point below the
-//! camera. Scripts of `Walk` and `Distorted` keep people apart in the image
-//! (no two people ever swap left/right order while both are in view), so
-//! every ID switch a tracker makes there is its own fault.
+//! scene uses exactly what `mocapd fit` will) and cast (its [`Script`]s, one
+//! per person; `scripts` holds the choreography: the scripts and the gait and
+//! gesture joint angles people move with). `scene` turns a scenario into
+//! ground truth and noisy detections; `eval` scores poses against the truth.
 
 pub mod eval;
 pub mod scene;
+mod scripts;
 
 pub use eval::{evaluate, Report};
 pub use scene::{generate, Scene, TruthFrame, TruthPerson};
-
-use crate::body::skeleton::{clamp_to_limits, dof, NUM_DOFS};
-use std::f64::consts::{PI, TAU};
+pub(crate) use scripts::angles;
+pub use scripts::Script;
 
 /// Frame rate of every scenario.
 pub const FPS: f64 = 30.0;
@@ -31,89 +25,34 @@ pub enum Scenario {
     Distorted,
     /// 10 s, two people walking past each other; the nearer occludes the other.
     Crossing,
+    /// 10 s, `n` people (1..=6; clamped to that range) in view all the time,
+    /// walking back and forth or standing and gesturing, never crossing: the
+    /// fitting speed benchmark's load. Not in [`Scenario::ALL`].
+    Crowd(u8),
 }
-
-/// One person's part: straight walks between floor keyframes `(t, a, b)`
-/// (a repeated position = standing). The person exists from the first
-/// keyframe's time to the last's.
-#[derive(Clone, Copy, Debug)]
-pub struct Script {
-    pub keys: &'static [(f64, f64, f64)],
-    /// Waves and gestures with the arms while standing (facing the camera).
-    pub gestures: bool,
-}
-
-const fn script(keys: &'static [(f64, f64, f64)], gestures: bool) -> Script {
-    Script { keys, gestures }
-}
-
-/// Pinhole 640x480, f = 600 (56 deg horizontal field): fully visible from
-/// about 2.8 m; in view laterally while |a| < 0.53 b.
-const WALK: [Script; 5] = [
-    // Stands waving on the right, then walks out to the right.
-    script(&[(0.0, 1.6, 5.0), (10.0, 1.6, 5.0), (12.8, 5.2, 5.0)], true),
-    // Walks in from 11 m on the left towards the camera, leaves to the left.
-    script(
-        &[(0.0, -1.0, 11.0), (6.0, -1.0, 3.2), (7.5, -3.2, 3.2)],
-        false,
-    ),
-    // Crosses the whole view left to right at 6.5 m, behind everyone's time.
-    script(&[(7.0, -4.2, 6.5), (14.5, 4.8, 6.5)], false),
-    // Enters from the left close by, turns and walks away to 10 m.
-    script(
-        &[
-            (11.0, -2.4, 3.0),
-            (12.4, -0.6, 3.0),
-            (17.8, -0.6, 10.0),
-            (20.0, -0.6, 10.0),
-        ],
-        false,
-    ),
-    // Walks in from 13.5 m on the right, stops at 5.2 m and gestures.
-    script(
-        &[(11.6, 1.2, 13.5), (18.0, 1.2, 5.2), (20.0, 1.2, 5.2)],
-        true,
-    ),
-];
-
-/// Wide angle, f = 270 with barrel distortion: the image edge is at ideal
-/// |a| ~ 1.5 b, so the same story is staged closer and wider.
-const DISTORTED: [Script; 5] = [
-    script(&[(0.0, 2.4, 3.0), (10.0, 2.4, 3.0), (12.8, 6.0, 3.0)], true),
-    script(
-        &[(0.0, -1.2, 9.0), (5.0, -1.2, 2.4), (7.5, -4.6, 2.4)],
-        false,
-    ),
-    script(&[(7.5, -5.9, 3.6), (16.5, 5.9, 3.6)], false),
-    script(
-        &[
-            (13.0, -3.6, 2.2),
-            (15.1, -0.9, 2.2),
-            (18.8, -0.9, 7.0),
-            (20.0, -0.9, 7.0),
-        ],
-        false,
-    ),
-    script(
-        &[(13.5, 2.0, 10.0), (18.5, 2.0, 3.5), (20.0, 2.0, 3.5)],
-        true,
-    ),
-];
-
-/// Both meet in the middle of the image at t = 5 s.
-const CROSSING: [Script; 2] = [
-    script(&[(0.0, -4.5, 4.0), (10.0, 4.5, 4.0)], false),
-    script(&[(0.0, 6.0, 7.0), (10.0, -6.0, 7.0)], false),
-];
 
 impl Scenario {
+    /// The accuracy benchmark's scenarios.
     pub const ALL: [Scenario; 3] = [Scenario::Walk, Scenario::Distorted, Scenario::Crossing];
+    /// The largest crowd.
+    pub const MAX_CROWD: u8 = 6;
+    /// `Crowd(1)` to `Crowd(MAX_CROWD)`.
+    pub const CROWDS: [Scenario; 6] = [
+        Scenario::Crowd(1),
+        Scenario::Crowd(2),
+        Scenario::Crowd(3),
+        Scenario::Crowd(4),
+        Scenario::Crowd(5),
+        Scenario::Crowd(6),
+    ];
 
     pub fn name(self) -> &'static str {
+        const CROWD_NAMES: [&str; 6] = ["crowd1", "crowd2", "crowd3", "crowd4", "crowd5", "crowd6"];
         match self {
             Scenario::Walk => "walk",
             Scenario::Distorted => "distorted",
             Scenario::Crossing => "crossing",
+            Scenario::Crowd(n) => CROWD_NAMES[crowd_size(n) - 1],
         }
     }
 
@@ -121,15 +60,16 @@ impl Scenario {
     pub fn duration(self) -> f64 {
         match self {
             Scenario::Walk | Scenario::Distorted => 20.0,
-            Scenario::Crossing => 10.0,
+            Scenario::Crossing | Scenario::Crowd(_) => 10.0,
         }
     }
 
     pub fn scripts(self) -> &'static [Script] {
         match self {
-            Scenario::Walk => &WALK,
-            Scenario::Distorted => &DISTORTED,
-            Scenario::Crossing => &CROSSING,
+            Scenario::Walk => &scripts::WALK,
+            Scenario::Distorted => &scripts::DISTORTED,
+            Scenario::Crossing => &scripts::CROSSING,
+            Scenario::Crowd(n) => &scripts::CROWD[..crowd_size(n)],
         }
     }
 
@@ -139,7 +79,9 @@ impl Scenario {
     /// whole image; a negative k3 would fold back before the raw corners).
     pub fn camera_toml(self) -> String {
         let lens = match self {
-            Scenario::Walk | Scenario::Crossing => "fx = 600.0\nfy = 600.0\n".to_string(),
+            Scenario::Walk | Scenario::Crossing | Scenario::Crowd(_) => {
+                "fx = 600.0\nfy = 600.0\n".to_string()
+            }
             Scenario::Distorted => "fx = 270.0\nfy = 270.0\ndistortion = { model = \"opencv\", \
                  coeffs = [-0.28, 0.08, 0.0005, -0.0003, 0.0] }\n"
                 .to_string(),
@@ -151,6 +93,11 @@ impl Scenario {
     }
 }
 
+/// A crowd's head count, clamped to 1..=MAX_CROWD.
+fn crowd_size(n: u8) -> usize {
+    n.clamp(1, Scenario::MAX_CROWD) as usize
+}
+
 impl std::fmt::Display for Scenario {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
@@ -160,71 +107,17 @@ impl std::fmt::Display for Scenario {
 impl std::str::FromStr for Scenario {
     type Err = String;
     fn from_str(s: &str) -> Result<Scenario, String> {
-        Scenario::ALL
-            .into_iter()
+        let all = || Scenario::ALL.into_iter().chain(Scenario::CROWDS);
+        all()
             .find(|c| c.name().eq_ignore_ascii_case(s.trim()))
             .ok_or_else(|| {
-                let names: Vec<_> = Scenario::ALL.iter().map(|c| c.name()).collect();
+                let names: Vec<_> = all().map(|c| c.name()).collect();
                 format!(
                     "unknown scenario \"{s}\" (use one of: {})",
                     names.join(", ")
                 )
             })
     }
-}
-
-/// Joint angles: gait at `phase` with amplitude `amp` (0 standing, 1 walking),
-/// blended with arm gestures of weight `gesture` while standing.
-pub(crate) fn angles(phase: f64, amp: f64, gesture: f64, t: f64, yaw: f64) -> [f64; NUM_DOFS] {
-    use dof::*;
-    let mut q = [0.0; NUM_DOFS];
-    let s = phase.sin();
-    let knee = |ph: f64| amp * (0.1 + 0.6 * (ph + 2.6).sin().max(0.0)) + (1.0 - amp) * 0.05;
-    q[YAW] = yaw;
-    q[PITCH] = 0.03 * amp;
-    q[ROLL] = 0.03 * s * amp;
-    q[SPINE] = 0.04 * amp + 0.02 * (2.0 * phase).sin() * amp;
-    q[SPINE + 2] = 0.08 * s * amp;
-    q[NECK] = 0.05 + 0.03 * (0.7 * t).sin();
-    q[NECK + 2] = 0.1 * (0.4 * t).sin();
-    q[L_HIP] = -0.35 * s * amp;
-    q[R_HIP] = 0.35 * s * amp;
-    q[L_KNEE] = knee(phase);
-    q[R_KNEE] = knee(phase + PI);
-    // Arms (shoulder flex, abduction, twist, elbow; left then right):
-    // opposite-phase swing, blended into gestures when standing.
-    let walk_l = [0.3 * s * amp, -0.12, 0.0, -0.3];
-    let walk_r = [-0.3 * s * amp, 0.12, 0.0, -0.3];
-    let wave = |period: f64, off: f64| 0.5 + 0.5 * (TAU * t / period + off).sin();
-    let wave_l = [
-        -0.3,
-        -1.2 - 0.9 * wave(5.0, 0.0),
-        0.2,
-        -0.9 - 0.6 * (TAU * 1.2 * t).sin(),
-    ];
-    let wave_r = [
-        -0.3 - 0.6 * wave(3.7, 1.0),
-        0.2 + 0.3 * wave(4.3, 0.0),
-        0.0,
-        -0.7 - 0.5 * (TAU * t / 2.1).sin(),
-    ];
-    let g = gesture * (1.0 - amp);
-    for (i, d) in [L_SHOULDER, L_SHOULDER + 1, L_SHOULDER + 2, L_ELBOW]
-        .into_iter()
-        .enumerate()
-    {
-        q[d] = (1.0 - g) * walk_l[i] + g * wave_l[i];
-    }
-    for (i, d) in [R_SHOULDER, R_SHOULDER + 1, R_SHOULDER + 2, R_ELBOW]
-        .into_iter()
-        .enumerate()
-    {
-        q[d] = (1.0 - g) * walk_r[i] + g * wave_r[i];
-    }
-    q[SPINE + 2] += g * 0.15 * (TAU * t / 6.0).sin();
-    q[NECK + 2] += g * 0.3 * (TAU * t / 7.0).sin();
-    clamp_to_limits(&mut q);
-    q
 }
 
 #[cfg(test)]
@@ -235,7 +128,7 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_cameras_parse() {
-        for s in Scenario::ALL {
+        for s in Scenario::ALL.into_iter().chain(Scenario::CROWDS) {
             assert_eq!(s.name().parse::<Scenario>(), Ok(s));
             let cfg = crate::config::Config::from_toml(&s.camera_toml(), s.name()).unwrap();
             assert_eq!((cfg.camera.width, cfg.camera.height), (640, 480));
@@ -245,6 +138,12 @@ mod tests {
             }
         }
         assert!("nope".parse::<Scenario>().unwrap_err().contains("walk"));
+        assert_eq!("Crowd4".parse::<Scenario>(), Ok(Scenario::Crowd(4)));
+        assert!("crowd7".parse::<Scenario>().is_err());
+        assert_eq!(Scenario::Crowd(9).name(), "crowd6");
+        assert!(!Scenario::ALL
+            .iter()
+            .any(|s| matches!(s, Scenario::Crowd(_))));
     }
 
     /// Per frame, the in-view truth persons as (gt_id, raw u of the root).
@@ -303,6 +202,32 @@ mod tests {
             }
             let changes = counts.windows(2).filter(|w| w[0] != w[1]).count();
             assert!(changes >= 4, "{sc}: {changes} count changes");
+        }
+    }
+
+    #[test]
+    fn a_crowd_of_n_is_n_people_in_view_apart() {
+        for sc in Scenario::CROWDS {
+            let Scenario::Crowd(n) = sc else {
+                unreachable!()
+            };
+            let scene = generate(sc, 1, 1.0);
+            let frames = in_view_u(&scene);
+            assert_eq!(frames.len(), 300, "{sc}");
+            let exact = frames.iter().filter(|f| f.len() == n as usize).count();
+            assert!(exact * 100 >= frames.len() * 98, "{sc}: {exact} of 300");
+            // Left to right in the image in lane order, in every frame.
+            for f in &frames {
+                let mut by_u = f.clone();
+                by_u.sort_by(|x, y| x.1.total_cmp(&y.1));
+                let u: Vec<f64> = by_u.iter().map(|p| p.1).collect();
+                assert!(u.windows(2).all(|w| w[1] - w[0] > 50.0), "{sc}: {u:?}");
+                let ids: Vec<u32> = by_u.iter().map(|p| p.0).collect();
+                let lane = |id: u32| [2, 3, 1, 4, 0, 5][id as usize - 1];
+                assert!(ids.windows(2).all(|w| lane(w[0]) < lane(w[1])), "{sc}");
+            }
+            let depths = scene.truth.iter().flat_map(|t| t.persons.iter());
+            assert!(depths.map(|p| p.root[2]).all(|z| (3.0..9.2).contains(&z)));
         }
     }
 

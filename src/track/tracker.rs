@@ -16,7 +16,7 @@ use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
 use crate::camera::Camera;
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
-use crate::fit::{self, Observation, Problem, Solver, Weights, Workspace};
+use crate::fit::{self, Observation, Problem, Schedule, Solver, Weights, Workspace};
 use crate::formats::DetPerson;
 use glam::{DVec2, DVec3};
 
@@ -273,7 +273,11 @@ impl Tracker {
             w,
             floor: self.cam.floor.map(|f| (f, t.skel.dims.ankle_height)),
         };
-        fit::fit(&prob, &mut q, iterations, self.solver, &mut self.ws);
+        let schedule = Schedule {
+            iterations,
+            anneal: self.fit_cfg.anneal,
+        };
+        fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
         commit(&self.cam, t, q, &self.ws.pose);
     }
 
@@ -327,13 +331,11 @@ impl Tracker {
         for turn in [0.0, 0.5, -0.5, 1.0] {
             let mut q = q0;
             q[dof::YAW] += turn * std::f64::consts::PI;
-            let st = fit::fit(
-                &prob,
-                &mut q,
-                self.fit_cfg.birth_iterations,
-                self.solver,
-                &mut self.ws,
-            );
+            let schedule = Schedule {
+                iterations: self.fit_cfg.birth_iterations,
+                anneal: self.fit_cfg.birth_anneal,
+            };
+            let st = fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
             if st.energy_after < best.0 {
                 best = (st.energy_after, q);
             }
