@@ -3,12 +3,13 @@
 //! the `Entered` / `Left` events handed to sinks.
 //!
 //! Rules:
-//! * A track is born as a Candidate from an unassigned detection scoring above
-//!   the birth threshold (checked by the tracker, not here).
+//! * A track is born as a Candidate from an unassigned detection (which
+//!   detections qualify is the tracker's business, not decided here).
 //! * A *hit* is a matched detection scoring `>= keep_score`; anything else (no
 //!   match, or a match below `keep_score`) is a *miss*.
 //! * A Candidate is confirmed after `birth_frames` consecutive hits, the birth
-//!   detection counting as hit 1; it gets its id and emits `Entered` then. A
+//!   detection counting as hit 1, once one of them scored above `birth_score`
+//!   (alpha); it gets its id and emits `Entered` then. A
 //!   Candidate that misses once is deleted silently (it was never reported).
 //! * A Confirmed track is deleted after `death_frames` consecutive misses and
 //!   emits `Left`; a hit resets the miss count.
@@ -50,6 +51,9 @@ pub struct LifecycleParams {
     pub death_frames: u32,
     /// A matched detection scoring below this counts as a miss.
     pub keep_score: f64,
+    /// A candidate is confirmed only once one of its detections scored above
+    /// this (the paper's alpha); until then it waits, tracked but unreported.
+    pub birth_score: f64,
 }
 
 impl From<&TrackingConfig> for LifecycleParams {
@@ -58,6 +62,7 @@ impl From<&TrackingConfig> for LifecycleParams {
             birth_frames: t.birth_frames,
             death_frames: t.death_frames,
             keep_score: t.keep_score,
+            birth_score: t.birth_score,
         }
     }
 }
@@ -98,10 +103,12 @@ impl IdAllocator {
 }
 
 /// The lifecycle of one track.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lifecycle {
     phase: Phase,
     frames: u32,
+    /// Best detection score seen while a candidate.
+    peak: f64,
 }
 
 impl Lifecycle {
@@ -113,6 +120,7 @@ impl Lifecycle {
         Lifecycle {
             phase: Phase::Candidate { hits: 0 },
             frames: 0,
+            peak: f64::NEG_INFINITY,
         }
     }
 
@@ -179,7 +187,8 @@ impl Lifecycle {
             Phase::Deleted => None,
             Phase::Candidate { hits } => {
                 let hits = hits.saturating_add(1);
-                if hits >= p.birth_frames.max(1) {
+                self.peak = self.peak.max(score);
+                if hits >= p.birth_frames.max(1) && self.peak > p.birth_score {
                     let id = ids.allocate();
                     self.phase = Phase::Confirmed { id, misses: 0 };
                     Some(Event::Entered { id })
@@ -243,7 +252,26 @@ mod tests {
             birth_frames: birth,
             death_frames: death,
             keep_score: 0.3,
+            birth_score: 0.25,
         }
+    }
+
+    #[test]
+    fn confirmation_waits_for_a_detection_above_alpha() {
+        let p = LifecycleParams {
+            birth_score: 0.5,
+            ..params(2, 3)
+        };
+        let mut ids = IdAllocator::new();
+        let mut lc = Lifecycle::new_candidate();
+        for _ in 0..5 {
+            assert_eq!(lc.on_hit(0.4, &p, &mut ids), None, "tracked, not confirmed");
+            assert!(lc.is_candidate());
+        }
+        assert_eq!(lc.on_hit(0.6, &p, &mut ids), Some(Event::Entered { id: 1 }));
+        // Once confirmed, hits above keep_score keep it alive whatever alpha is.
+        assert_eq!(lc.on_hit(0.35, &p, &mut ids), None);
+        assert!(lc.is_confirmed());
     }
 
     /// A freshly confirmed track and its id.

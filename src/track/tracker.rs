@@ -281,14 +281,20 @@ impl Tracker {
         commit(&self.cam, t, q, &self.ws.pose);
     }
 
-    /// No detection for track `i`: hold its pose; end it if it left the image.
+    /// No detection for track `i`: it moves on at its root's velocity (a
+    /// person walking out of view leaves it), limbs held; it ends once it
+    /// left the image.
     fn coast(&mut self, i: usize) -> Option<Event> {
         let t = &mut self.tracks[i];
+        let mut q = t.q;
+        for d in dof::TX..=dof::TZ {
+            q[d] = t.q_pred[d];
+        }
+        t.skel.forward(&q, &mut self.ws.pose);
+        commit(&self.cam, t, q, &self.ws.pose);
         if !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
             return t.life.force_delete();
         }
-        t.q2 = t.q1;
-        t.q1 = t.q;
         t.life.on_miss(&self.life)
     }
 
@@ -296,7 +302,10 @@ impl Tracker {
     fn birth(&mut self, j: usize) {
         let obs = self.obs[j];
         let score = self.scores[j];
-        if score <= self.track_cfg.birth_score
+        // Design: candidates start from any kept detection, so a person
+        // entering the image is already tracked when their score passes
+        // alpha; the lifecycle confirms (counts) them only after that.
+        if score < self.track_cfg.keep_score
             || init::seen(&obs) < BIRTH_MIN_KEYPOINTS
             || init::torso_2d(&obs).is_none()
         {
