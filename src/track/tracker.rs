@@ -26,6 +26,10 @@ pub const MAX_DETECTIONS: usize = 32;
 const BIRTH_MIN_KEYPOINTS: usize = 6;
 /// Fewest keypoints a detection and a track must share to be compared.
 const MIN_SHARED: usize = 3;
+/// Weight of the previous velocity in the smoothed velocity that predicts the
+/// next frame (0 = the last frame difference alone, the plain constant-
+/// velocity model, which feeds every frame's noise into the prediction).
+const VELOCITY_SMOOTHING: f64 = 0.6;
 /// A coasting track whose projection keeps fewer sites in the image has left.
 const MIN_SITES_IN_VIEW: usize = 5;
 
@@ -34,10 +38,9 @@ const MIN_SITES_IN_VIEW: usize = 5;
 pub struct Track {
     pub life: Lifecycle,
     pub skel: Skeleton,
-    /// Parameters now, one frame ago, two frames ago.
+    /// Parameters now, and their smoothed per-frame velocity.
     pub q: [f64; NUM_DOFS],
-    q1: [f64; NUM_DOFS],
-    q2: [f64; NUM_DOFS],
+    vel: [f64; NUM_DOFS],
     fitted: u32,
     height: HeightEstimator,
     pub height_m: f64,
@@ -96,8 +99,7 @@ impl Tracker {
             life: Lifecycle::new_candidate(),
             skel: skel.clone(),
             q: [0.0; NUM_DOFS],
-            q1: [0.0; NUM_DOFS],
-            q2: [0.0; NUM_DOFS],
+            vel: [0.0; NUM_DOFS],
             fitted: 0,
             height: HeightEstimator::new(t.height_frames as usize),
             height_m: t.default_height_m,
@@ -398,15 +400,14 @@ fn refine_height(cam: &Camera, cfg: &TrackingConfig, t: &mut Track, obs: &Observ
 
 /// Stores a fitted pose and shifts the history.
 fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
-    if t.fitted > 0 {
-        t.q2 = t.q1;
-        t.q1 = t.q;
+    for d in 0..NUM_DOFS {
+        t.vel[d] = if t.fitted == 0 {
+            0.0
+        } else {
+            VELOCITY_SMOOTHING * t.vel[d] + (1.0 - VELOCITY_SMOOTHING) * (q[d] - t.q[d])
+        };
     }
     t.q = q;
-    if t.fitted == 0 {
-        t.q1 = q;
-        t.q2 = q;
-    }
     t.fitted += 1;
     for k in 0..NUM_KEYPOINTS {
         t.sites[k] = t.skel.site(pose, k);
@@ -414,12 +415,11 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
     t.in_view = init::in_view(cam, &t.sites);
 }
 
-/// Constant-velocity prediction of `t` for this frame and its projection.
+/// Constant (smoothed) velocity prediction of `t` for this frame and its projection.
 fn predict(cam: &Camera, t: &mut Track, pose: &mut Pose) {
     for d in 0..NUM_DOFS {
-        t.q_pred[d] = 2.0 * t.q[d] - t.q1[d];
+        t.q_pred[d] = t.q[d] + t.vel[d];
     }
-    // The history is one frame behind if the track coasted: q1 == q then.
     t.skel.forward(&t.q_pred, pose);
     for k in 0..NUM_KEYPOINTS {
         let p = t.skel.site(pose, k);
