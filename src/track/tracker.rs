@@ -289,9 +289,7 @@ impl Tracker {
     fn coast(&mut self, i: usize) -> Option<Event> {
         let t = &mut self.tracks[i];
         let mut q = t.q;
-        for d in dof::TX..=dof::TZ {
-            q[d] = t.q_pred[d];
-        }
+        q[dof::TX..=dof::TZ].copy_from_slice(&t.q_pred[dof::TX..=dof::TZ]);
         t.skel.forward(&q, &mut self.ws.pose);
         commit(&self.cam, t, q, &self.ws.pose);
         if !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
