@@ -82,21 +82,17 @@ fn main() {
     }
 }
 
-/// Joins two TOML snippets, merging a repeated `[tracking]`/`[fit]` header.
+/// Joins two TOML snippets section by section; keys of `b` override `a`'s.
 fn merge(a: &str, b: &str) -> String {
-    let mut out = String::new();
-    for section in ["[tracking]", "[fit]"] {
-        let body: String = [a, b]
-            .iter()
-            .filter_map(|s| {
-                s.split_once(section)
-                    .map(|(_, rest)| rest.split("\n[").next().unwrap_or("").to_string())
-            })
-            .collect::<Vec<_>>()
-            .join("\n");
-        if !body.trim().is_empty() {
-            out.push_str(&format!("{section}\n{body}\n"));
+    let mut out: toml::Table = a.parse().expect("variant TOML");
+    let extra: toml::Table = b.parse().expect("MOCAPD_BENCH_EXTRA is not valid TOML");
+    for (section, v) in extra {
+        match (out.get_mut(&section), v) {
+            (Some(toml::Value::Table(t)), toml::Value::Table(add)) => t.extend(add),
+            (_, v) => {
+                out.insert(section, v);
+            }
         }
     }
-    out
+    toml::to_string(&out).expect("TOML")
 }

@@ -8,5 +8,5 @@ echo "== cargo fmt --check"
 cargo fmt --check
 echo "== cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets -- -D warnings
-echo "== cargo test"
-cargo test --all-targets 2>&1 | tee target/test-output.txt
+echo "== cargo test --release (the scene tests fit whole scenes; benches compile under clippy above)"
+cargo test --release
