@@ -120,16 +120,18 @@ pub struct Problem<'a> {
 }
 
 impl Problem<'_> {
+    /// The observed keypoints: index, confidence and the model's site.
+    fn seen_sites<'p>(&'p self, pose: &'p Pose) -> impl Iterator<Item = (usize, f64, DVec3)> + 'p {
+        (0..NUM_KEYPOINTS)
+            .filter(|&k| self.obs.conf[k] > 0.0)
+            .map(|k| (k, self.obs.conf[k], self.skel.site(pose, k)))
+    }
+
     /// Energy of `q`, whose forward kinematics is `pose`.
     pub fn energy(&self, q: &[f64; NUM_DOFS], pose: &Pose) -> f64 {
         let inv_s2 = 1.0 / (self.w.sigma_px * self.w.sigma_px);
         let mut e = 0.0;
-        for k in 0..NUM_KEYPOINTS {
-            let c = self.obs.conf[k];
-            if c <= 0.0 {
-                continue;
-            }
-            let p = self.skel.site(pose, k);
+        for (k, c, p) in self.seen_sites(pose) {
             if p.z <= 1e-3 {
                 e += c;
                 continue;
@@ -198,12 +200,7 @@ impl Problem<'_> {
         let mut ju = [0.0; NUM_DOFS];
         let mut jv = [0.0; NUM_DOFS];
         let mut active = [0usize; NUM_DOFS];
-        for k in 0..NUM_KEYPOINTS {
-            let c = self.obs.conf[k];
-            if c <= 0.0 {
-                continue;
-            }
-            let p = self.skel.site(pose, k);
+        for (k, c, p) in self.seen_sites(pose) {
             if p.z <= 1e-3 {
                 continue;
             }

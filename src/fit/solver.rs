@@ -223,9 +223,13 @@ mod tests {
             / NUM_KEYPOINTS as f64
     }
 
-    #[test]
-    fn lm_recovers_a_perturbed_pose_and_never_raises_the_energy() {
-        let (skel, cam, truth, obs) = setup();
+    /// A problem on `setup`'s data with a weak pose prior and no time terms.
+    fn problem<'a>(
+        skel: &'a Skeleton,
+        cam: &'a Camera,
+        obs: &'a Observation,
+        q_pred: &'a [f64; NUM_DOFS],
+    ) -> Problem<'a> {
         let w = Weights {
             sigma_px: 40.0,
             w_limits: 0.1,
@@ -233,15 +237,21 @@ mod tests {
             w_pose: 0.001,
             w_floor: 0.0,
         };
-        let prob = Problem {
-            skel: &skel,
-            cam: &cam,
-            obs: &obs,
-            q_pred: &truth,
+        Problem {
+            skel,
+            cam,
+            obs,
+            q_pred,
             use_accel: false,
             w,
             floor: None,
-        };
+        }
+    }
+
+    #[test]
+    fn lm_recovers_a_perturbed_pose_and_never_raises_the_energy() {
+        let (skel, cam, truth, obs) = setup();
+        let prob = problem(&skel, &cam, &obs, &truth);
         let mut q = truth;
         q[dof::TX] += 0.1;
         q[dof::TZ] += 0.3;
@@ -270,22 +280,7 @@ mod tests {
     #[test]
     fn gradient_descent_improves_but_lm_is_better_at_equal_iterations() {
         let (skel, cam, truth, obs) = setup();
-        let w = Weights {
-            sigma_px: 40.0,
-            w_limits: 0.1,
-            w_accel: 0.05,
-            w_pose: 0.001,
-            w_floor: 0.0,
-        };
-        let prob = Problem {
-            skel: &skel,
-            cam: &cam,
-            obs: &obs,
-            q_pred: &truth,
-            use_accel: false,
-            w,
-            floor: None,
-        };
+        let prob = problem(&skel, &cam, &obs, &truth);
         let mut start = truth;
         start[dof::TX] += 0.05;
         start[dof::L_ELBOW] += 0.3;
