@@ -96,7 +96,7 @@ impl Default for TrackingConfig {
             personalize_skeleton: true,
             localize_init: true,
             birth_score: 0.5,
-            birth_frames: 3,
+            birth_frames: 2,
             death_frames: 8,
             keep_score: 0.25,
             max_persons: 8,
