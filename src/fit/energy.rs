@@ -26,7 +26,7 @@ pub type Vector = SVector<f64, NUM_DOFS>;
 /// Stiffness of the joint-limit penalty per radian of violation.
 const LIMIT_SCALE: f64 = 30.0;
 /// Acceleration scales: per metre of a root translation, per radian of a rotation.
-const ACCEL_TRANSLATION: f64 = 10.0;
+const ACCEL_TRANSLATION: f64 = 20.0;
 const ACCEL_ROTATION: f64 = 10.0;
 const ARM_PRIOR: f64 = 0.15;
 const LEG_PRIOR: f64 = 0.5;
