@@ -9,4 +9,13 @@ cargo fmt --check
 echo "== cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets -- -D warnings
 echo "== cargo test --release (the scene tests fit whole scenes; benches compile under clippy above)"
-cargo test --release
+# No doctests: the crate has no doc examples, and an empty doctest run would
+# be the last line of the output.
+mkdir -p target
+set +e
+cargo test --release --lib --bins --tests 2>&1 | tee target/test-output.txt
+status=${PIPESTATUS[0]}
+set -e
+# One closing line for the whole suite.
+awk '/^test result:/ { p += $4; f += $6 } END { printf "all tests: %d passed, %d failed\n", p, f }' target/test-output.txt
+exit "$status"
