@@ -100,6 +100,7 @@ fn init_tracing(verbose: u8) {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(io::stderr)
+        .with_ansi(io::IsTerminal::is_terminal(&io::stderr()))
         .init();
 }
 
@@ -118,6 +119,9 @@ fn run(cmd: Command) -> Result<(), Error> {
                 frames = s.frames,
                 tracks = s.tracks,
                 max_count = s.max_count,
+                dropped_detections = s.stats.dropped_detections,
+                births_refused_full = s.stats.births_refused_full,
+                swaps_fixed = s.stats.swaps_fixed,
                 "fit done"
             );
             Ok(())

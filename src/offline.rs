@@ -4,7 +4,7 @@
 use crate::config::Config;
 use crate::error::Error;
 use crate::formats::{DetectionReader, ImageSize, PoseFrame, PosePerson};
-use crate::track::Tracker;
+use crate::track::{Tracker, TrackerStats};
 use std::io::{BufRead, Write};
 
 /// What a run did, for the log.
@@ -13,6 +13,7 @@ pub struct FitSummary {
     pub frames: u64,
     pub tracks: u32,
     pub max_count: usize,
+    pub stats: TrackerStats,
 }
 
 /// The poses frame of the tracker's current state.
@@ -76,5 +77,6 @@ pub fn run_fit<R: BufRead, W: Write>(
     }
     out.flush().map_err(|e| Error::io("writing poses", e))?;
     summary.tracks = tracker.ids_allocated();
+    summary.stats = tracker.stats;
     Ok(summary)
 }
