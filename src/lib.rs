@@ -16,4 +16,5 @@ pub mod fit;
 pub mod formats;
 pub mod offline;
 pub mod sim;
+pub mod source;
 pub mod track;

@@ -1,0 +1,75 @@
+//! Frames in: the sources named by a URI (interfaces.md): `y4m:PATH` or
+//! `y4m:-` (a YUV4MPEG2 stream), `images:DIR` (the JPEG and PNG files of a
+//! folder in name order). `v4l2:` is the live camera path (not in this build).
+//! Every source fills a caller-owned RGB frame, so buffers are reused.
+
+pub mod images;
+pub mod pixel;
+pub mod y4m;
+
+use std::path::Path;
+
+/// One RGB8 frame (interleaved, row-major, no padding).
+#[derive(Debug, Clone, Default)]
+pub struct Frame {
+    /// 0-based index in the stream.
+    pub index: u64,
+    /// Seconds since the first frame.
+    pub t: f64,
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<u8>,
+}
+
+/// Why frames could not be read; each names the source and, where it
+/// applies, the frame.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    #[error("{uri}: {message}")]
+    Unsupported { uri: String, message: String },
+    #[error("{uri}: {message}")]
+    BadData { uri: String, message: String },
+    #[error("{uri}: {source}")]
+    Io { uri: String, source: std::io::Error },
+}
+
+/// A stream of frames.
+pub trait FrameSource {
+    /// Reads the next frame into `frame`; false at the end of the stream.
+    fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, SourceError>;
+}
+
+/// Opens the source named by `uri`; `fps` times an image folder's frames.
+pub fn open(uri: &str, fps: f64) -> Result<Box<dyn FrameSource>, SourceError> {
+    let unsupported = |message: String| SourceError::Unsupported {
+        uri: uri.to_string(),
+        message,
+    };
+    match uri.split_once(':') {
+        Some(("y4m", "-")) => Ok(Box::new(y4m::Y4mSource::new(
+            std::io::BufReader::new(std::io::stdin()),
+            uri,
+        )?)),
+        Some(("y4m", path)) => {
+            let f = std::fs::File::open(path).map_err(|source| SourceError::Io {
+                uri: uri.to_string(),
+                source,
+            })?;
+            Ok(Box::new(y4m::Y4mSource::new(
+                std::io::BufReader::new(f),
+                uri,
+            )?))
+        }
+        Some(("images", dir)) => Ok(Box::new(images::ImageFolder::new(
+            Path::new(dir),
+            fps,
+            uri,
+        )?)),
+        Some(("v4l2", _)) => Err(unsupported(
+            "the live V4L2 camera source is not part of this build yet; use y4m: or images:".into(),
+        )),
+        _ => Err(unsupported(
+            "not a source: use y4m:PATH, y4m:- (stdin), images:DIR or v4l2:/dev/videoN".into(),
+        )),
+    }
+}
