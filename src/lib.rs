@@ -11,6 +11,7 @@ pub mod body;
 pub mod camera;
 pub mod coco;
 pub mod config;
+pub mod detect;
 pub mod error;
 pub mod fit;
 pub mod formats;

@@ -1,0 +1,167 @@
+//! Pre-processing for the detector: letterboxing a frame into the model's
+//! square input (aspect kept, the rest padded black), resized with SIMD by
+//! `fast_image_resize`, into the model's int32 RGB tensor. Every buffer is
+//! kept across frames.
+
+use crate::source::Frame;
+use fast_image_resize::images::{Image, ImageRef};
+use fast_image_resize::{FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
+
+/// How frame pixels map into the model input: `input = frame * scale + pad`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mapping {
+    pub scale: f64,
+    pub pad_x: f64,
+    pub pad_y: f64,
+}
+
+impl Mapping {
+    /// The frame pixel of a model-input pixel.
+    pub fn to_frame(&self, x: f64, y: f64) -> (f64, f64) {
+        ((x - self.pad_x) / self.scale, (y - self.pad_y) / self.scale)
+    }
+}
+
+/// Letterboxes frames into a `size` x `size` input.
+pub struct Letterbox {
+    size: u32,
+    resizer: Resizer,
+    options: ResizeOptions,
+    resized: Vec<u8>,
+    /// The model input, NHWC int32 RGB, `size * size * 3` values.
+    pub input: Vec<i32>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LetterboxError {
+    #[error("frame {index}: {width}x{height} with {len} bytes is not an RGB8 image")]
+    BadFrame {
+        index: u64,
+        width: u32,
+        height: u32,
+        len: usize,
+    },
+    #[error("frame {index}: resize failed: {message}")]
+    Resize { index: u64, message: String },
+}
+
+impl Letterbox {
+    /// `size` is the model's input side (a multiple of 32, validated by the config).
+    pub fn new(size: u32) -> Letterbox {
+        Letterbox {
+            size,
+            resizer: Resizer::new(),
+            options: ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Bilinear)),
+            resized: Vec::new(),
+            input: vec![0; (size * size * 3) as usize],
+        }
+    }
+
+    pub fn size(&self) -> u32 {
+        self.size
+    }
+
+    /// Fills `self.input` from `frame`; the image is centred in the input.
+    pub fn prepare(&mut self, frame: &Frame) -> Result<Mapping, LetterboxError> {
+        let (w, h) = (frame.width, frame.height);
+        if w == 0 || h == 0 || frame.rgb.len() != (w as usize) * (h as usize) * 3 {
+            return Err(LetterboxError::BadFrame {
+                index: frame.index,
+                width: w,
+                height: h,
+                len: frame.rgb.len(),
+            });
+        }
+        let s = self.size;
+        let scale = s as f64 / w.max(h) as f64;
+        let rw = ((w as f64 * scale).round() as u32).clamp(1, s);
+        let rh = ((h as f64 * scale).round() as u32).clamp(1, s);
+        self.resized.resize((rw * rh * 3) as usize, 0);
+        let resize_err = |e: &dyn std::fmt::Display| LetterboxError::Resize {
+            index: frame.index,
+            message: e.to_string(),
+        };
+        let src = ImageRef::new(w, h, &frame.rgb, PixelType::U8x3).map_err(|e| resize_err(&e))?;
+        let mut dst = Image::from_slice_u8(rw, rh, &mut self.resized, PixelType::U8x3)
+            .map_err(|e| resize_err(&e))?;
+        self.resizer
+            .resize(&src, &mut dst, &self.options)
+            .map_err(|e| resize_err(&e))?;
+        let (ox, oy) = ((s - rw) / 2, (s - rh) / 2);
+        self.input.fill(0);
+        for row in 0..rh {
+            let src_row = &self.resized[(row * rw * 3) as usize..((row + 1) * rw * 3) as usize];
+            let start = (((row + oy) * s + ox) * 3) as usize;
+            for (d, &v) in self.input[start..start + src_row.len()]
+                .iter_mut()
+                .zip(src_row)
+            {
+                *d = v as i32;
+            }
+        }
+        Ok(Mapping {
+            // Exact along the longer side, which fills the input.
+            scale: if w >= h {
+                rw as f64 / w as f64
+            } else {
+                rh as f64 / h as f64
+            },
+            pad_x: ox as f64,
+            pad_y: oy as f64,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(w: u32, h: u32) -> Frame {
+        let mut rgb = Vec::with_capacity((w * h * 3) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                rgb.extend_from_slice(&[(x % 256) as u8, (y % 256) as u8, 200]);
+            }
+        }
+        Frame {
+            index: 4,
+            t: 0.0,
+            width: w,
+            height: h,
+            rgb,
+        }
+    }
+
+    #[test]
+    fn wide_frames_are_centred_with_bands_above_and_below() {
+        let mut lb = Letterbox::new(256);
+        let m = lb.prepare(&frame(640, 320)).unwrap();
+        assert!((m.scale - 0.4).abs() < 1e-12);
+        assert_eq!((m.pad_x, m.pad_y), (0.0, 64.0));
+        let at = |x: u32, y: u32| &lb.input[((y * 256 + x) * 3) as usize..][..3];
+        assert_eq!(at(128, 10), [0, 0, 0], "black band");
+        assert_eq!(at(128, 128)[2], 200, "image inside");
+        assert_eq!(at(128, 250), [0, 0, 0]);
+        // A frame pixel maps to the input and back.
+        let (u, v) = m.to_frame(100.0 * m.scale + m.pad_x, 50.0 * m.scale + m.pad_y);
+        assert!((u - 100.0).abs() < 1e-9 && (v - 50.0).abs() < 1e-9);
+        // The gradient in red follows x: input x 128 is frame x 320.
+        assert!(
+            (at(128, 128)[0] - (320 % 256) as i32).abs() <= 2,
+            "{:?}",
+            at(128, 128)
+        );
+    }
+
+    #[test]
+    fn tall_frames_pad_left_and_right_and_bad_frames_are_named() {
+        let mut lb = Letterbox::new(320);
+        let m = lb.prepare(&frame(144, 176)).unwrap();
+        assert_eq!(m.pad_y, 0.0);
+        assert!(m.pad_x > 0.0);
+        let mut bad = frame(10, 10);
+        bad.rgb.truncate(7);
+        let e = lb.prepare(&bad).unwrap_err().to_string();
+        assert!(e.contains("frame 4") && e.contains("10x10"), "{e}");
+    }
+}
