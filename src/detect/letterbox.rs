@@ -147,7 +147,7 @@ mod tests {
         assert!((u - 100.0).abs() < 1e-9 && (v - 50.0).abs() < 1e-9);
         // The gradient in red follows x: input x 128 is frame x 320.
         assert!(
-            (at(128, 128)[0] - (320 % 256) as i32).abs() <= 2,
+            (at(128, 128)[0] - 320 % 256).abs() <= 2,
             "{:?}",
             at(128, 128)
         );
