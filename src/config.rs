@@ -30,6 +30,44 @@ pub struct Config {
     pub tracking: TrackingConfig,
     #[serde(default)]
     pub fit: FitConfig,
+    #[serde(default)]
+    pub detector: DetectorConfig,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DetectorConfig {
+    /// The ONNX model; relative paths are taken from the working directory.
+    pub model: String,
+    /// The manifest listing each model's sha256; "" = MANIFEST beside the model.
+    pub manifest: String,
+    /// Model input side in pixels (a multiple of 32).
+    pub input_size: u32,
+    /// Person score below which a detection is dropped.
+    pub min_score: f64,
+    /// ONNX Runtime intra-op threads.
+    pub threads: u32,
+    /// Graph optimisation: "disable", "basic", "extended" or "all".
+    pub optimization: String,
+    /// Inference runs on a blank frame at start-up.
+    pub warmup: u32,
+    /// Path of libonnxruntime; "" = ORT_DYLIB_PATH, then the setup's place.
+    pub ort_library: String,
+}
+
+impl Default for DetectorConfig {
+    fn default() -> Self {
+        DetectorConfig {
+            model: "models/movenet_multipose_fp32.onnx".into(),
+            manifest: String::new(),
+            input_size: 256,
+            min_score: 0.2,
+            threads: 2,
+            optimization: "all".into(),
+            warmup: 2,
+            ort_library: String::new(),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -177,6 +215,55 @@ impl Config {
         }
     }
 
+    /// The `[detector]` section of a config that need not have `[camera]`
+    /// (`mocapd detect`); with a `[camera]` the whole config is validated.
+    pub fn detector_from_toml(text: &str, path: &str) -> Result<DetectorConfig, ConfigError> {
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct DetectOnly {
+            camera: Option<toml::Value>,
+            #[serde(default)]
+            detector: DetectorConfig,
+            tracking: Option<toml::Value>,
+            fit: Option<toml::Value>,
+        }
+        let err = |message| ConfigError::Parse {
+            path: path.to_string(),
+            message,
+        };
+        let partial: DetectOnly = toml::from_str(text).map_err(|e| err(describe(text, &e, "")))?;
+        if partial.camera.is_some() || partial.tracking.is_some() || partial.fit.is_some() {
+            return Ok(Config::from_toml(text, path)?.detector);
+        }
+        let cfg = Config {
+            camera: CameraConfig {
+                width: 1,
+                height: 1,
+                fx: None,
+                fy: None,
+                cx: None,
+                cy: None,
+                hfov_deg: Some(60.0),
+                distortion: None,
+                height_m: None,
+                pitch_deg: 0.0,
+                roll_deg: 0.0,
+            },
+            tracking: TrackingConfig::default(),
+            fit: FitConfig::default(),
+            detector: partial.detector,
+        };
+        let problems = cfg.validate();
+        if problems.is_empty() {
+            Ok(cfg.detector)
+        } else {
+            Err(ConfigError::Invalid {
+                path: path.to_string(),
+                problems,
+            })
+        }
+    }
+
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
             path: path.display().to_string(),
@@ -295,6 +382,26 @@ impl Config {
             p.push("tracking.min_height_m must not exceed tracking.max_height_m".into());
         } else if !(t.min_height_m..=t.max_height_m).contains(&t.default_height_m) {
             p.push("tracking.default_height_m must lie within [min_height_m, max_height_m]".into());
+        }
+
+        let d = &self.detector;
+        if d.input_size % 32 != 0 || !(96..=1024).contains(&d.input_size) {
+            p.push(format!(
+                "detector.input_size = {} must be a multiple of 32 in 96..=1024",
+                d.input_size
+            ));
+        }
+        unit(&mut p, "detector.min_score", d.min_score);
+        range_u(&mut p, "detector.threads", d.threads, 1, 64);
+        range_u(&mut p, "detector.warmup", d.warmup, 0, 100);
+        if !["disable", "basic", "extended", "all"].contains(&d.optimization.as_str()) {
+            p.push(format!(
+                "detector.optimization = \"{}\" is not known (use disable, basic, extended or all)",
+                d.optimization
+            ));
+        }
+        if d.model.is_empty() {
+            p.push("detector.model must name an ONNX file".into());
         }
 
         let f = &self.fit;
@@ -428,6 +535,25 @@ mod tests {
         assert!(problems
             .iter()
             .any(|p| p.starts_with("tracking.birth_score")));
+    }
+
+    #[test]
+    fn detector_section_alone_is_enough_for_detect() {
+        let d = Config::detector_from_toml("[detector]\ninput_size = 320\n", "d.toml").unwrap();
+        assert_eq!((d.input_size, d.threads), (320, 2));
+        let e = Config::detector_from_toml("[detector]\ninput_size = 300\n", "d.toml").unwrap_err();
+        assert!(e.to_string().contains("detector.input_size = 300"), "{e}");
+        let e = Config::detector_from_toml("[detector]\nmodle = \"x\"\n", "d.toml").unwrap_err();
+        assert!(e.to_string().contains("modle"), "{e}");
+        // With a [camera] the whole file must be valid.
+        let e = Config::detector_from_toml("[camera]\nwidth = 640\n", "d.toml").unwrap_err();
+        assert!(e.to_string().contains("height"), "{e}");
+        assert_eq!(
+            Config::detector_from_toml(MIN, "d.toml")
+                .unwrap()
+                .input_size,
+            256
+        );
     }
 
     #[test]

@@ -2,7 +2,9 @@
 //! (interfaces.md: 64 usage, 65 data, 74 I/O, 78 config).
 
 use crate::config::ConfigError;
+use crate::detect::DetectError;
 use crate::formats::InputError;
+use crate::source::SourceError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -15,6 +17,10 @@ pub enum Error {
         what: String,
         source: std::io::Error,
     },
+    #[error(transparent)]
+    Source(#[from] SourceError),
+    #[error(transparent)]
+    Detect(#[from] DetectError),
     #[error("{0}")]
     Usage(String),
 }
@@ -35,6 +41,19 @@ impl Error {
             Error::Input(InputError::Io { .. }) | Error::Io { .. } => 74,
             Error::Config(ConfigError::Read { .. }) => 74,
             Error::Config(_) => 78,
+            Error::Source(SourceError::Unsupported { .. }) => 64,
+            Error::Source(SourceError::BadData { .. }) => 65,
+            Error::Source(SourceError::Io { .. }) => 74,
+            // A model or library that is not there cannot be read (74); one
+            // whose content is wrong (checksum, shapes) is bad data (65).
+            Error::Detect(DetectError::NoLibrary { .. } | DetectError::Library { .. }) => 74,
+            Error::Detect(DetectError::Model { message, .. })
+                if message.starts_with("no such file") =>
+            {
+                74
+            }
+            Error::Detect(DetectError::Model { .. }) => 65,
+            Error::Detect(DetectError::Inference { .. } | DetectError::Letterbox(_)) => 65,
         }
     }
 }

@@ -37,6 +37,21 @@ enum Command {
         #[arg(long)]
         out: String,
     },
+    /// Runs only the 2D detector over a file source, writes detections JSONL.
+    Detect {
+        /// Config with a [detector] section (defaults without one).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// y4m:PATH, y4m:- (stdin) or images:DIR.
+        #[arg(long)]
+        source: String,
+        /// Detections JSONL, `-` for stdout.
+        #[arg(long)]
+        out: String,
+        /// Frame rate of an image folder (t = n / fps).
+        #[arg(long, default_value_t = 30.0)]
+        fps: f64,
+    },
     /// Validates a config and prints every problem with its key path.
     CheckConfig { file: PathBuf },
     /// Writes a synthetic benchmark scene: detections, ground truth, camera config.
@@ -127,6 +142,36 @@ fn run(cmd: Command) -> Result<(), Error> {
             Ok(())
         }
         Command::CheckConfig { file } => check_config(&file),
+        Command::Detect {
+            config,
+            source,
+            out,
+            fps,
+        } => {
+            if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
+                return Err(Error::Usage(format!("--fps {fps}: must be in (0, 1000]")));
+            }
+            let detector = match config {
+                Some(p) => load_detector_config(&p)?,
+                None => mocapd::config::DetectorConfig::default(),
+            };
+            let output = open_output(&out)?;
+            let s = mocapd::offline::run_detect(&detector, &source, fps, output)?;
+            let median = |f: fn(&mocapd::detect::Timing) -> u64| {
+                let mut v: Vec<u64> = s.timings.iter().map(f).collect();
+                v.sort_unstable();
+                v.get(v.len() / 2).copied().unwrap_or(0) as f64 / 1e6
+            };
+            tracing::info!(
+                frames = s.frames,
+                persons = s.persons,
+                preprocess_ms = median(|t| t.preprocess_ns),
+                inference_ms = median(|t| t.inference_ns),
+                decode_ms = median(|t| t.decode_ns),
+                "detect done"
+            );
+            Ok(())
+        }
         Command::Sim {
             scenario,
             seed,
@@ -208,6 +253,20 @@ fn read_jsonl<T: serde::de::DeserializeOwned>(path: &str) -> Result<Vec<T>, Erro
         v.push(item);
     }
     Ok(v)
+}
+
+/// The [detector] section of a config file; `detect` needs no [camera].
+fn load_detector_config(path: &Path) -> Result<mocapd::config::DetectorConfig, Error> {
+    let text = std::fs::read_to_string(path).map_err(|source| {
+        Error::Config(mocapd::config::ConfigError::Read {
+            path: path.display().to_string(),
+            source,
+        })
+    })?;
+    Ok(mocapd::config::Config::detector_from_toml(
+        &text,
+        &path.display().to_string(),
+    )?)
 }
 
 fn check_config(file: &Path) -> Result<(), Error> {

@@ -1,9 +1,14 @@
-//! `mocapd fit`: offline tracking and 3D fitting of a detections stream into
-//! a poses stream (interfaces.md), frame by frame with bounded memory.
+//! The offline commands: `mocapd fit` (tracking and 3D fitting of a
+//! detections stream into a poses stream) and `mocapd detect` (frames from a
+//! file source through the 2D detector into a detections stream), frame by
+//! frame with bounded memory (interfaces.md).
 
 use crate::config::Config;
+use crate::config::DetectorConfig;
+use crate::detect::{Detector, Timing};
 use crate::error::Error;
-use crate::formats::{DetectionReader, ImageSize, PoseFrame, PosePerson};
+use crate::formats::{DetectionFrame, DetectionReader, ImageSize, PoseFrame, PosePerson};
+use crate::source::{self, Frame};
 use crate::track::{Tracker, TrackerStats};
 use std::io::{BufRead, Write};
 
@@ -78,5 +83,55 @@ pub fn run_fit<R: BufRead, W: Write>(
     out.flush().map_err(|e| Error::io("writing poses", e))?;
     summary.tracks = tracker.ids_allocated();
     summary.stats = tracker.stats;
+    Ok(summary)
+}
+
+/// What a detect run did.
+#[derive(Debug, Clone, Default)]
+pub struct DetectSummary {
+    pub frames: u64,
+    pub persons: u64,
+    /// Per-frame stage timings.
+    pub timings: Vec<Timing>,
+}
+
+/// Runs the detector over every frame of `uri`, one detections line per frame.
+pub fn run_detect<W: Write>(
+    cfg: &DetectorConfig,
+    uri: &str,
+    fps: f64,
+    mut out: W,
+) -> Result<DetectSummary, Error> {
+    let mut src = source::open(uri, fps)?;
+    let mut det = Detector::new(cfg)?;
+    let mut frame = Frame::default();
+    let mut summary = DetectSummary::default();
+    let mut line = Vec::with_capacity(8192);
+    let mut persons = Vec::new();
+    while src.next_frame(&mut frame)? {
+        persons.clear();
+        let timing = det.detect(&frame, &mut persons)?;
+        summary.timings.push(timing);
+        summary.frames += 1;
+        summary.persons += persons.len() as u64;
+        let record = DetectionFrame {
+            frame: frame.index,
+            t: frame.t,
+            image: ImageSize {
+                width: frame.width,
+                height: frame.height,
+            },
+            persons: std::mem::take(&mut persons),
+        };
+        line.clear();
+        serde_json::to_writer(&mut line, &record)
+            .map_err(|e| Error::io("encoding detections", e.into()))?;
+        line.push(b'\n');
+        out.write_all(&line)
+            .map_err(|e| Error::io("writing detections", e))?;
+        persons = record.persons;
+    }
+    out.flush()
+        .map_err(|e| Error::io("writing detections", e))?;
     Ok(summary)
 }

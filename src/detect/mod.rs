@@ -1,5 +1,9 @@
 //! The 2D detector: MoveNet MultiPose through ONNX Runtime. Pre-processing
-//! (letterbox), output decoding, and the session.
+//! (letterbox), output decoding, the model manifest, and the session.
 
 pub mod decode;
 pub mod letterbox;
+pub mod manifest;
+pub mod session;
+
+pub use session::{DetectError, Detector, Timing};

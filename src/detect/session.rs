@@ -1,0 +1,230 @@
+//! The ONNX Runtime session of the detector: finding and loading the shared
+//! library (`ort` with `load-dynamic`), checking the model against its
+//! manifest and its expected input/output, warm-up, and one inference per
+//! frame with the timing of each stage.
+
+use super::decode::{decode, MAX_PERSONS, PERSON_STRIDE};
+use super::letterbox::{Letterbox, LetterboxError};
+use super::manifest;
+use crate::config::DetectorConfig;
+use crate::formats::DetPerson;
+use crate::source::Frame;
+use ort::session::builder::GraphOptimizationLevel;
+use ort::session::Session;
+use ort::value::{TensorElementType, TensorRef, ValueType};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum DetectError {
+    #[error("ONNX Runtime library not found: tried {tried} (set detector.ort_library or ORT_DYLIB_PATH, or run scripts/setup.sh)")]
+    NoLibrary { tried: String },
+    #[error("ONNX Runtime library {path}: {message}")]
+    Library { path: String, message: String },
+    #[error("model {path}: {message}")]
+    Model { path: String, message: String },
+    #[error("inference on frame {index}: {message}")]
+    Inference { index: u64, message: String },
+    #[error(transparent)]
+    Letterbox(#[from] LetterboxError),
+}
+
+/// Time spent per stage of one frame, nanoseconds.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Timing {
+    pub preprocess_ns: u64,
+    pub inference_ns: u64,
+    pub decode_ns: u64,
+}
+
+/// Where libonnxruntime is looked for, in order: the config key,
+/// ORT_DYLIB_PATH, then where scripts/setup.sh puts it.
+pub fn library_candidates(cfg: &DetectorConfig) -> Vec<PathBuf> {
+    if !cfg.ort_library.is_empty() {
+        return vec![PathBuf::from(&cfg.ort_library)];
+    }
+    if let Some(p) = std::env::var_os("ORT_DYLIB_PATH").filter(|p| !p.is_empty()) {
+        return vec![PathBuf::from(p)];
+    }
+    vec![
+        PathBuf::from(".ort/libonnxruntime.so"),
+        PathBuf::from("/usr/local/lib/mocapd/libonnxruntime.so"),
+        PathBuf::from("/usr/lib/mocapd/libonnxruntime.so"),
+    ]
+}
+
+/// Loads the shared library once per process and returns the environment.
+fn environment(cfg: &DetectorConfig) -> Result<ort::environment::Environment, DetectError> {
+    let candidates = library_candidates(cfg);
+    let Some(path) = candidates.iter().find(|p| p.is_file()) else {
+        let tried = candidates
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(DetectError::NoLibrary { tried });
+    };
+    let lib_err = |message: String| DetectError::Library {
+        path: path.display().to_string(),
+        message,
+    };
+    let builder = ort::init_from(path).map_err(|e| lib_err(e.to_string()))?;
+    builder
+        .with_name("mocapd")
+        .build()
+        .map_err(|e| lib_err(e.to_string()))
+}
+
+/// The detector: session, pre-processing buffers, thresholds.
+pub struct Detector {
+    session: Session,
+    _env: ort::environment::Environment,
+    letterbox: Letterbox,
+    min_score: f64,
+    model: String,
+}
+
+fn optimization(level: &str) -> GraphOptimizationLevel {
+    match level {
+        "disable" => GraphOptimizationLevel::Disable,
+        "basic" => GraphOptimizationLevel::Level1,
+        "extended" => GraphOptimizationLevel::Level2,
+        _ => GraphOptimizationLevel::All,
+    }
+}
+
+impl Detector {
+    /// Loads the library and the model (checked against the manifest and its
+    /// expected I/O), then runs the configured warm-up inferences.
+    pub fn new(cfg: &DetectorConfig) -> Result<Detector, DetectError> {
+        let model = Path::new(&cfg.model);
+        let model_err = |message: String| DetectError::Model {
+            path: cfg.model.clone(),
+            message,
+        };
+        if !model.is_file() {
+            return Err(model_err(
+                "no such file (run scripts/setup.sh, or set detector.model)".into(),
+            ));
+        }
+        let manifest_path = if cfg.manifest.is_empty() {
+            model.with_file_name("MANIFEST")
+        } else {
+            PathBuf::from(&cfg.manifest)
+        };
+        manifest::verify(model, &manifest_path).map_err(model_err)?;
+        let env = environment(cfg)?;
+        let ort_err = |e: ort::Error| model_err(e.to_string());
+        let session = Session::builder(&env)
+            .map_err(ort_err)?
+            .with_optimization_level(optimization(&cfg.optimization))
+            .map_err(|e| model_err(e.to_string()))?
+            .with_intra_threads(cfg.threads as usize)
+            .map_err(|e| model_err(e.to_string()))?
+            .commit_from_file(model)
+            .map_err(ort_err)?;
+        check_io(&session, cfg.input_size).map_err(model_err)?;
+        let mut det = Detector {
+            session,
+            _env: env,
+            letterbox: Letterbox::new(cfg.input_size),
+            min_score: cfg.min_score,
+            model: cfg.model.clone(),
+        };
+        let blank = Frame {
+            width: cfg.input_size,
+            height: cfg.input_size,
+            rgb: vec![0; (cfg.input_size * cfg.input_size * 3) as usize],
+            ..Frame::default()
+        };
+        let mut scratch = Vec::new();
+        for _ in 0..cfg.warmup {
+            det.detect(&blank, &mut scratch)?;
+            scratch.clear();
+        }
+        Ok(det)
+    }
+
+    pub fn model(&self) -> &str {
+        &self.model
+    }
+
+    /// Appends the persons found in `frame` to `out`, in frame pixels.
+    pub fn detect(
+        &mut self,
+        frame: &Frame,
+        out: &mut Vec<DetPerson>,
+    ) -> Result<Timing, DetectError> {
+        let t0 = Instant::now();
+        let map = self.letterbox.prepare(frame)?;
+        let s = self.letterbox.size() as usize;
+        let t1 = Instant::now();
+        let infer_err = |e: ort::Error| DetectError::Inference {
+            index: frame.index,
+            message: e.to_string(),
+        };
+        let input = TensorRef::from_array_view(([1usize, s, s, 3], &self.letterbox.input[..]))
+            .map_err(infer_err)?;
+        let outputs = self.session.run(ort::inputs![input]).map_err(infer_err)?;
+        let (_, data) = outputs[0].try_extract_tensor::<f32>().map_err(infer_err)?;
+        let t2 = Instant::now();
+        if data.len() < MAX_PERSONS * PERSON_STRIDE {
+            return Err(DetectError::Inference {
+                index: frame.index,
+                message: format!(
+                    "output holds {} values, expected {}",
+                    data.len(),
+                    MAX_PERSONS * PERSON_STRIDE
+                ),
+            });
+        }
+        decode(data, s as u32, &map, self.min_score, out);
+        let t3 = Instant::now();
+        Ok(Timing {
+            preprocess_ns: (t1 - t0).as_nanos() as u64,
+            inference_ns: (t2 - t1).as_nanos() as u64,
+            decode_ns: (t3 - t2).as_nanos() as u64,
+        })
+    }
+}
+
+/// The model must take one int32 [1, H, W, 3] input (H, W fixed to the
+/// input size or dynamic) and give a float32 [1, 6, 56] output.
+fn check_io(session: &Session, size: u32) -> Result<(), String> {
+    let (inputs, outputs) = (session.inputs(), session.outputs());
+    if inputs.len() != 1 || outputs.is_empty() {
+        return Err(format!(
+            "expected 1 input and an output, found {} inputs and {} outputs: not a MoveNet MultiPose model",
+            inputs.len(),
+            outputs.len()
+        ));
+    }
+    let dims = |v: &ValueType| match v {
+        ValueType::Tensor { ty, shape, .. } => {
+            Some((*ty, shape.iter().copied().collect::<Vec<i64>>()))
+        }
+        _ => None,
+    };
+    let fits = |d: i64, want: i64| d == want || d < 0;
+    match dims(inputs[0].dtype()) {
+        Some((TensorElementType::Int32, s))
+            if s.len() == 4 && fits(s[0], 1) && fits(s[1], size as i64) && fits(s[2], size as i64) && fits(s[3], 3) => {}
+        other => {
+            return Err(format!(
+                "input {:?} is {other:?}, expected int32 [1, {size}, {size}, 3] (is detector.input_size right for this model?)",
+                inputs[0].name()
+            ))
+        }
+    }
+    match dims(outputs[0].dtype()) {
+        Some((TensorElementType::Float32, s))
+            if s.len() == 3 && fits(s[0], 1) && fits(s[1], 6) && fits(s[2], 56) =>
+        {
+            Ok(())
+        }
+        other => Err(format!(
+            "output {:?} is {other:?}, expected float32 [1, 6, 56]",
+            outputs[0].name()
+        )),
+    }
+}
