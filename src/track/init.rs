@@ -30,6 +30,23 @@ pub fn torso_2d(obs: &Observation) -> Option<f64> {
     Some(sh.distance(hip))
 }
 
+/// Both shoulders seen.
+pub fn shoulders_seen(obs: &Observation) -> bool {
+    obs.conf[coco::LEFT_SHOULDER] > 0.0 && obs.conf[coco::RIGHT_SHOULDER] > 0.0
+}
+
+/// A 2D size of the person for the kernel width: the torso length, else
+/// the shoulder width (upper body only), in ideal pixels.
+pub fn person_size_2d(obs: &Observation) -> f64 {
+    torso_2d(obs)
+        .or_else(|| {
+            shoulders_seen(obs)
+                .then(|| obs.uv[coco::LEFT_SHOULDER].distance(obs.uv[coco::RIGHT_SHOULDER]))
+        })
+        .unwrap_or(50.0)
+        .max(5.0)
+}
+
 /// Number of keypoints seen.
 pub fn seen(obs: &Observation) -> usize {
     obs.conf.iter().filter(|&&c| c > 0.0).count()
@@ -86,16 +103,28 @@ pub fn initial_pose(
     for (d, v) in q.iter_mut().enumerate() {
         *v = neutral(d);
     }
+    let f = 0.5 * (cam.fx + cam.fy);
+    let shoulders = [coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER];
+    let both_shoulders = shoulders_seen(obs);
     let root = match (
         localize,
         torso_2d(obs),
         mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP]),
     ) {
         (true, Some(t), Some(hip)) if t > 1.0 => {
-            let f = 0.5 * (cam.fx + cam.fy);
             let z = skel.dims.torso * f / t;
             let ray = cam.ray(hip);
             ray * (z / ray.z)
+        }
+        // Upper body only (a car seat, a desk): depth from the shoulder
+        // width, the root one torso length below the mid-shoulder.
+        (true, None, None) if both_shoulders => {
+            let w2d = obs.uv[shoulders[0]].distance(obs.uv[shoulders[1]]);
+            let mid = (obs.uv[shoulders[0]] + obs.uv[shoulders[1]]) * 0.5;
+            let z = skel.dims.shoulder_width * f / w2d.max(1.0);
+            let ray = cam.ray(mid);
+            let down = skel.base * DVec3::Y;
+            ray * (z / ray.z) + down * skel.dims.torso
         }
         _ => DVec3::new(0.0, 0.0, 3.0),
     };
@@ -179,11 +208,15 @@ pub fn sites_in_image(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS], min: usize) 
 }
 
 /// Whether a person counts as in view: the body centre (mid-hip) is in the
-/// image and so are at least 8 of its 17 points. People at the image border
-/// are still tracked, but only counted once this holds.
+/// image and so are at least 8 of its 17 points; or, for a person seen from
+/// the chest up (a car seat, a desk), the head and both shoulders are.
+/// People at the image border are still tracked, but only counted once
+/// this holds.
 pub fn in_view(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS]) -> bool {
     let root = (sites[coco::LEFT_HIP] + sites[coco::RIGHT_HIP]) * 0.5;
-    point_in_image(cam, root) && sites_in_image(cam, sites, 8)
+    let upper = [coco::NOSE, coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER];
+    (point_in_image(cam, root) && sites_in_image(cam, sites, 8))
+        || upper.iter().all(|&k| point_in_image(cam, sites[k]))
 }
 
 #[cfg(test)]
@@ -244,6 +277,20 @@ mod tests {
             initial_pose(&cam, &skel, &back, true)[dof::YAW] > 3.0,
             "seen from behind"
         );
+    }
+
+    #[test]
+    fn upper_body_only_is_placed_from_the_shoulder_width() {
+        let (cam, _, skel, mut obs, q) = scene(1.75);
+        for k in coco::LEFT_HIP..=coco::RIGHT_ANKLE {
+            obs.conf[k] = 0.0;
+        }
+        assert!(torso_2d(&obs).is_none() && shoulders_seen(&obs));
+        let q0 = initial_pose(&cam, &skel, &obs, true);
+        let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
+        assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
+        let root_err = DVec3::new(q0[0] - q[0], q0[1] - q[1], q0[2] - q[2]).length();
+        assert!(root_err < 0.25, "root off by {root_err} m");
     }
 
     #[test]

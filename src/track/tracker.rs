@@ -307,7 +307,7 @@ impl Tracker {
         // alpha; the lifecycle confirms (counts) them only after that.
         if score < self.track_cfg.keep_score
             || init::seen(&obs) < BIRTH_MIN_KEYPOINTS
-            || init::torso_2d(&obs).is_none()
+            || !(init::torso_2d(&obs).is_some() || init::shoulders_seen(&obs))
         {
             return;
         }
@@ -323,7 +323,7 @@ impl Tracker {
         t.fitted = 0;
         refine_height(&self.cam, cfg, t, &obs);
         let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
-        let size = init::torso_2d(&obs).unwrap_or(50.0);
+        let size = init::person_size_2d(&obs);
         let prob = Problem {
             skel: &t.skel,
             cam: &self.cam,
