@@ -53,8 +53,23 @@ pub fn library_candidates(cfg: &DetectorConfig) -> Vec<PathBuf> {
     ]
 }
 
+/// The process's ONNX Runtime environment: `ort` allows one per process, so
+/// the first detector's library stays loaded for the life of the process.
+static ENVIRONMENT: std::sync::Mutex<Option<ort::environment::Environment>> =
+    std::sync::Mutex::new(None);
+
 /// Loads the shared library once per process and returns the environment.
 fn environment(cfg: &DetectorConfig) -> Result<ort::environment::Environment, DetectError> {
+    let mut slot = ENVIRONMENT.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(env) = slot.as_ref() {
+        return Ok(env.clone());
+    }
+    let env = load_environment(cfg)?;
+    *slot = Some(env.clone());
+    Ok(env)
+}
+
+fn load_environment(cfg: &DetectorConfig) -> Result<ort::environment::Environment, DetectError> {
     let candidates = library_candidates(cfg);
     let Some(path) = candidates.iter().find(|p| p.is_file()) else {
         let tried = candidates
