@@ -1,7 +1,8 @@
 //! Pre-processing for the detector: letterboxing a frame into the model's
-//! square input (aspect kept, the rest padded black), resized with SIMD by
-//! `fast_image_resize`, into the model's int32 RGB tensor. Every buffer is
-//! kept across frames.
+//! square input (aspect kept, placed top-left, the rest padded black),
+//! resized with SIMD by `fast_image_resize` (bilinear interpolation without
+//! antialiasing, as models/common.py calibrated the INT8 model), into the
+//! model's int32 RGB tensor. Every buffer is kept across frames.
 
 use crate::source::Frame;
 use fast_image_resize::images::{Image, ImageRef};
@@ -51,7 +52,8 @@ impl Letterbox {
         Letterbox {
             size,
             resizer: Resizer::new(),
-            options: ResizeOptions::new().resize_alg(ResizeAlg::Convolution(FilterType::Bilinear)),
+            options: ResizeOptions::new()
+                .resize_alg(ResizeAlg::Interpolation(FilterType::Bilinear)),
             resized: Vec::new(),
             input: vec![0; (size * size * 3) as usize],
         }
@@ -61,7 +63,8 @@ impl Letterbox {
         self.size
     }
 
-    /// Fills `self.input` from `frame`; the image is centred in the input.
+    /// Fills `self.input` from `frame`, placed at the top-left of the input
+    /// (padding bottom and right), as the models were calibrated.
     pub fn prepare(&mut self, frame: &Frame) -> Result<Mapping, LetterboxError> {
         let (w, h) = (frame.width, frame.height);
         if w == 0 || h == 0 || frame.rgb.len() != (w as usize) * (h as usize) * 3 {
@@ -87,7 +90,7 @@ impl Letterbox {
         self.resizer
             .resize(&src, &mut dst, &self.options)
             .map_err(|e| resize_err(&e))?;
-        let (ox, oy) = ((s - rw) / 2, (s - rh) / 2);
+        let (ox, oy) = (0, 0);
         self.input.fill(0);
         for row in 0..rh {
             let src_row = &self.resized[(row * rw * 3) as usize..((row + 1) * rw * 3) as usize];
@@ -133,32 +136,31 @@ mod tests {
     }
 
     #[test]
-    fn wide_frames_are_centred_with_bands_above_and_below() {
+    fn wide_frames_are_placed_top_left_with_a_band_below() {
         let mut lb = Letterbox::new(256);
         let m = lb.prepare(&frame(640, 320)).unwrap();
         assert!((m.scale - 0.4).abs() < 1e-12);
-        assert_eq!((m.pad_x, m.pad_y), (0.0, 64.0));
+        assert_eq!((m.pad_x, m.pad_y), (0.0, 0.0));
         let at = |x: u32, y: u32| &lb.input[((y * 256 + x) * 3) as usize..][..3];
-        assert_eq!(at(128, 10), [0, 0, 0], "black band");
-        assert_eq!(at(128, 128)[2], 200, "image inside");
+        assert_eq!(at(128, 10)[2], 200, "image at the top");
+        assert_eq!(at(128, 127)[2], 200, "image down to row 127");
+        assert_eq!(at(128, 128), [0, 0, 0], "black band below");
         assert_eq!(at(128, 250), [0, 0, 0]);
         // A frame pixel maps to the input and back.
         let (u, v) = m.to_frame(100.0 * m.scale + m.pad_x, 50.0 * m.scale + m.pad_y);
         assert!((u - 100.0).abs() < 1e-9 && (v - 50.0).abs() < 1e-9);
         // The gradient in red follows x: input x 128 is frame x 320.
-        assert!(
-            (at(128, 128)[0] - 320 % 256).abs() <= 2,
-            "{:?}",
-            at(128, 128)
-        );
+        assert!((at(128, 60)[0] - 320 % 256).abs() <= 2, "{:?}", at(128, 60));
     }
 
     #[test]
-    fn tall_frames_pad_left_and_right_and_bad_frames_are_named() {
+    fn tall_frames_pad_right_and_bad_frames_are_named() {
         let mut lb = Letterbox::new(320);
         let m = lb.prepare(&frame(144, 176)).unwrap();
-        assert_eq!(m.pad_y, 0.0);
-        assert!(m.pad_x > 0.0);
+        assert_eq!((m.pad_x, m.pad_y), (0.0, 0.0));
+        let at = |x: u32, y: u32| &lb.input[((y * 320 + x) * 3) as usize..][..3];
+        assert_eq!(at(100, 100)[2], 200);
+        assert_eq!(at(300, 100), [0, 0, 0], "band on the right");
         let mut bad = frame(10, 10);
         bad.rgb.truncate(7);
         let e = lb.prepare(&bad).unwrap_err().to_string();
