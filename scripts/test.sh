@@ -1,8 +1,12 @@
 #!/usr/bin/env bash
 # The full test suite of mocapd: formatting, lints, unit and integration tests.
-# Installs what it needs by itself (a Rust toolchain must be on the machine).
+# Installs what it needs by itself (a Rust toolchain must be on the machine):
+# scripts/setup.sh brings ONNX Runtime, the models and the test clips.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+echo "== scripts/setup.sh"
+bash scripts/setup.sh
 
 echo "== cargo fmt --check"
 cargo fmt --check
