@@ -264,3 +264,58 @@ fn larger_input_sizes_work_with_the_same_model() {
     );
     face_in(&frames[0], (58.0, 25.0, 120.0, 100.0));
 }
+
+#[test]
+fn stdin_y4m_and_image_folders_feed_the_detector() {
+    // y4m:- : the clip piped in, as from ffmpeg.
+    let bytes = std::fs::read(require(&root().join("target/clips/carphone_pristine.y4m"))).unwrap();
+    let o = mocapd(&["detect", "--source", "y4m:-", "--out", "-"], &bytes);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let piped: Vec<DetectionFrame> = String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(piped.len(), 120);
+    face_in(&piped[50], (42.0, 22.0, 108.0, 100.0));
+    // images:DIR : three frames of the clip written as PNG files.
+    let dir = std::env::temp_dir().join(format!("mocapd-png-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut src = mocapd::source::open(&clip("carphone_pristine"), 30.0).unwrap();
+    let mut frame = mocapd::source::Frame::default();
+    for n in 0..=100 {
+        assert!(src.next_frame(&mut frame).unwrap());
+        if n % 50 == 0 {
+            image::RgbImage::from_raw(frame.width, frame.height, frame.rgb.clone())
+                .unwrap()
+                .save(dir.join(format!("frame{n:03}.png")))
+                .unwrap();
+        }
+    }
+    let frames = detect(&format!("images:{}", dir.display()), None);
+    assert_eq!(frames.len(), 3);
+    assert!((frames[1].t - 1.0 / 30.0).abs() < 1e-9, "t = n / fps");
+    face_in(&frames[0], (58.0, 25.0, 120.0, 100.0));
+    face_in(&frames[1], (42.0, 22.0, 108.0, 100.0));
+    face_in(&frames[2], (30.0, 22.0, 95.0, 100.0));
+    // A corrupt image is reported with its frame and file, exit 65.
+    std::fs::write(dir.join("frame999.png"), b"not a png").unwrap();
+    let o = mocapd(
+        &[
+            "detect",
+            "--source",
+            &format!("images:{}", dir.display()),
+            "--out",
+            "-",
+        ],
+        b"",
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(65), "{e}");
+    assert!(e.contains("frame 3") && e.contains("frame999.png"), "{e}");
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).lines().count(),
+        3,
+        "frames before the bad one are kept"
+    );
+}
