@@ -224,15 +224,11 @@ fn sim(
 }
 
 fn write_jsonl<T: serde::Serialize>(path: &str, items: &[T]) -> Result<(), Error> {
-    let mut out = open_output(path)?;
+    let mut out = mocapd::offline::JsonLines::new(open_output(path)?, "JSONL");
     for it in items {
-        serde_json::to_writer(&mut out, it)
-            .map_err(|e| Error::io(format!("writing {path}"), e.into()))?;
-        out.write_all(b"\n")
-            .map_err(|e| Error::io(format!("writing {path}"), e))?;
+        out.write(it)?;
     }
-    out.flush()
-        .map_err(|e| Error::io(format!("writing {path}"), e))
+    out.finish()
 }
 
 fn read_jsonl<T: serde::de::DeserializeOwned>(path: &str) -> Result<Vec<T>, Error> {

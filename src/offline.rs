@@ -49,6 +49,40 @@ pub fn pose_frame(tracker: &Tracker, frame: u64, t: f64) -> PoseFrame {
     }
 }
 
+/// Writes one JSON object per line through a reused buffer; `what` names
+/// the stream in errors.
+pub struct JsonLines<W: Write> {
+    out: W,
+    line: Vec<u8>,
+    what: &'static str,
+}
+
+impl<W: Write> JsonLines<W> {
+    pub fn new(out: W, what: &'static str) -> Self {
+        JsonLines {
+            out,
+            line: Vec::with_capacity(8192),
+            what,
+        }
+    }
+
+    pub fn write<T: serde::Serialize>(&mut self, value: &T) -> Result<(), Error> {
+        self.line.clear();
+        serde_json::to_writer(&mut self.line, value)
+            .map_err(|e| Error::io(format!("encoding {}", self.what), e.into()))?;
+        self.line.push(b'\n');
+        self.out
+            .write_all(&self.line)
+            .map_err(|e| Error::io(format!("writing {}", self.what), e))
+    }
+
+    pub fn finish(mut self) -> Result<(), Error> {
+        self.out
+            .flush()
+            .map_err(|e| Error::io(format!("writing {}", self.what), e))
+    }
+}
+
 fn round(v: f64, scale: f64) -> f64 {
     (v * scale).round() / scale
 }
@@ -58,7 +92,7 @@ pub fn run_fit<R: BufRead, W: Write>(
     cfg: &Config,
     input: R,
     input_name: &str,
-    mut out: W,
+    out: W,
 ) -> Result<FitSummary, Error> {
     let size = ImageSize {
         width: cfg.camera.width,
@@ -67,20 +101,15 @@ pub fn run_fit<R: BufRead, W: Write>(
     let mut reader = DetectionReader::new(input, input_name, Some(size));
     let mut tracker = Tracker::new(cfg);
     let mut summary = FitSummary::default();
-    let mut line = Vec::with_capacity(4096);
+    let mut out = JsonLines::new(out, "poses");
     while let Some(frame) = reader.next_frame()? {
         tracker.step(&frame.persons);
         let poses = pose_frame(&tracker, frame.frame, frame.t);
         summary.frames += 1;
         summary.max_count = summary.max_count.max(poses.count);
-        line.clear();
-        serde_json::to_writer(&mut line, &poses)
-            .map_err(|e| Error::io("encoding poses", e.into()))?;
-        line.push(b'\n');
-        out.write_all(&line)
-            .map_err(|e| Error::io("writing poses", e))?;
+        out.write(&poses)?;
     }
-    out.flush().map_err(|e| Error::io("writing poses", e))?;
+    out.finish()?;
     summary.tracks = tracker.ids_allocated();
     summary.stats = tracker.stats;
     Ok(summary)
@@ -100,13 +129,13 @@ pub fn run_detect<W: Write>(
     cfg: &DetectorConfig,
     uri: &str,
     fps: f64,
-    mut out: W,
+    out: W,
 ) -> Result<DetectSummary, Error> {
     let mut src = source::open(uri, fps)?;
     let mut det = Detector::new(cfg)?;
     let mut frame = Frame::default();
     let mut summary = DetectSummary::default();
-    let mut line = Vec::with_capacity(8192);
+    let mut out = JsonLines::new(out, "detections");
     let mut persons = Vec::new();
     while src.next_frame(&mut frame)? {
         persons.clear();
@@ -123,15 +152,9 @@ pub fn run_detect<W: Write>(
             },
             persons: std::mem::take(&mut persons),
         };
-        line.clear();
-        serde_json::to_writer(&mut line, &record)
-            .map_err(|e| Error::io("encoding detections", e.into()))?;
-        line.push(b'\n');
-        out.write_all(&line)
-            .map_err(|e| Error::io("writing detections", e))?;
+        out.write(&record)?;
         persons = record.persons;
     }
-    out.flush()
-        .map_err(|e| Error::io("writing detections", e))?;
+    out.finish()?;
     Ok(summary)
 }

@@ -2,9 +2,10 @@
 //! the file, line or key, the sysexits.h exit code, no panic, and nothing of
 //! the good frames before the fault lost.
 
-use std::io::Write;
 use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
+
+mod common;
 
 const CAMERA: &str =
     "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
@@ -22,20 +23,7 @@ fn write(name: &str, text: &str) -> String {
 }
 
 fn mocapd(args: &[&str], stdin: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mocapd"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
-    child.wait_with_output().unwrap()
+    common::run_mocapd(args, stdin.as_bytes(), None)
 }
 
 fn stderr(o: &Output) -> String {

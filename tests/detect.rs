@@ -5,9 +5,10 @@
 //! loudly, naming what is missing, otherwise.
 
 use mocapd::formats::{DetectionFrame, PoseFrame};
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
+
+mod common;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -31,16 +32,7 @@ fn clip(name: &str) -> String {
 
 fn mocapd(args: &[&str], stdin: &[u8]) -> Output {
     require(&root().join(".ort/libonnxruntime.so"));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_mocapd"))
-        .current_dir(root())
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child.stdin.take().unwrap().write_all(stdin).unwrap();
-    child.wait_with_output().unwrap()
+    common::run_mocapd(args, stdin, Some(&root()))
 }
 
 fn detect(source: &str, config: Option<&str>) -> Vec<DetectionFrame> {

@@ -1,0 +1,24 @@
+//! Shared by the integration tests: running the `mocapd` binary.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+/// Runs the binary with `args`, `stdin` as its standard input, in `dir`
+/// (the test's working directory when None), and collects its output.
+pub fn run_mocapd(args: &[&str], stdin: &[u8], dir: Option<&Path>) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_mocapd"));
+    if let Some(d) = dir {
+        cmd.current_dir(d);
+    }
+    let mut child = cmd
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the mocapd binary runs");
+    // A binary that exits early (bad input) may close stdin: not an error here.
+    let _ = child.stdin.take().expect("piped stdin").write_all(stdin);
+    child.wait_with_output().expect("mocapd finishes")
+}
