@@ -229,6 +229,25 @@ fn model_faults_are_one_clear_error_each() {
         74,
         "ONNX Runtime library not found",
     );
+    // A file that is not a shared library, and a library that is not ONNX Runtime.
+    fail(
+        "[detector]\nort_library = \"/etc/hostname\"\n",
+        74,
+        "failed to load",
+    );
+    let libz = [
+        "/usr/lib/x86_64-linux-gnu/libz.so.1",
+        "/usr/lib/aarch64-linux-gnu/libz.so.1",
+        "/lib/x86_64-linux-gnu/libz.so.1",
+    ]
+    .into_iter()
+    .find(|p| Path::new(p).exists())
+    .expect("zlib is on every Debian system");
+    fail(
+        &format!("[detector]\nort_library = \"{libz}\"\n"),
+        74,
+        "does not export `OrtGetApiBase`",
+    );
     // A valid ONNX model with the wrong input and output (listed correctly).
     let wrong = root().join("tests/data/wrong_io.onnx");
     let digest = mocapd::detect::manifest::sha256_file(&wrong).unwrap();
