@@ -45,6 +45,11 @@ pub const NAMES: [&str; NUM_KEYPOINTS] = [
 pub const MIRROR: [usize; NUM_KEYPOINTS] =
     [0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15];
 
+/// The mid-hip point (the skeleton's root) of a set of COCO-17 points.
+pub fn mid_hip(points: &[glam::DVec3; NUM_KEYPOINTS]) -> glam::DVec3 {
+    (points[LEFT_HIP] + points[RIGHT_HIP]) * 0.5
+}
+
 /// The 12 body joints (shoulders to ankles) used for MPJPE.
 pub const BODY_JOINTS: [usize; 12] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
 

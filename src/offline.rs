@@ -29,9 +29,7 @@ pub fn pose_frame(tracker: &Tracker, frame: u64, t: f64) -> PoseFrame {
             id: tr.life.id().unwrap_or(0),
             score: round(tr.score, 1e3),
             height_m: round(tr.height_m, 1e3),
-            root: tr
-                .skel
-                .site_root(&tr.sites)
+            root: crate::coco::mid_hip(&tr.sites)
                 .to_array()
                 .map(|v| round(v, 1e4)),
             keypoints3d: tr

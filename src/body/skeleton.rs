@@ -93,11 +93,6 @@ pub const LIMITS: [(f64, f64); NUM_DOFS] = {
     ]
 };
 
-/// True for the rotational DOFs of the articulated body (not the root).
-pub fn is_articulated(d: usize) -> bool {
-    d >= dof::SPINE
-}
-
 /// A person-specific skeleton: the tree built from body dimensions.
 #[derive(Debug, Clone)]
 pub struct Skeleton {
@@ -322,11 +317,6 @@ impl Skeleton {
         pose.pos[self.site_node[k]]
     }
 
-    /// The root (mid-hip point) of a set of COCO-17 sites.
-    pub fn site_root(&self, sites: &[DVec3; coco::NUM_KEYPOINTS]) -> DVec3 {
-        (sites[coco::LEFT_HIP] + sites[coco::RIGHT_HIP]) * 0.5
-    }
-
     /// Derivative of site `k`'s position with respect to DOF `d`.
     pub fn site_derivative(&self, pose: &Pose, k: usize, d: usize) -> DVec3 {
         let n = self.site_node[k];
@@ -344,7 +334,7 @@ impl Skeleton {
     /// stands upright with ankles at `dims.ankle_height`.
     pub fn rest_height(&self, k: usize) -> f64 {
         let mut pose = Pose::default();
-        let mut rest = Skeleton::new(self.dims);
+        let mut rest = self.clone();
         rest.base = DMat3::IDENTITY;
         rest.forward(&[0.0; NUM_DOFS], &mut pose);
         let ankle = pose.pos[rest.site_node[coco::LEFT_ANKLE]].y;

@@ -344,7 +344,7 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
             let Some(sites) = actor.step(t, &floor) else {
                 continue;
             };
-            let root = (sites[coco::LEFT_HIP] + sites[coco::RIGHT_HIP]) * 0.5;
+            let root = coco::mid_hip(&sites);
             let s = Seen::new(&cam, &sites, root);
             persons.push(TruthPerson {
                 gt_id: i as u32 + 1,
@@ -416,7 +416,7 @@ mod tests {
             (feet[0].min(feet[1]) - skel.dims.ankle_height).abs() < 1e-12,
             "{feet:?}"
         );
-        let root = (s[coco::LEFT_HIP] + s[coco::RIGHT_HIP]) * 0.5;
+        let root = coco::mid_hip(&s);
         let h = floor.height_of(root);
         assert!(
             h < skel.dims.hip_height + 1e-9 && h > skel.dims.hip_height - 0.08,

@@ -213,7 +213,7 @@ pub fn sites_in_image(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS], min: usize) 
 /// People at the image border are still tracked, but only counted once
 /// this holds.
 pub fn in_view(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS]) -> bool {
-    let root = (sites[coco::LEFT_HIP] + sites[coco::RIGHT_HIP]) * 0.5;
+    let root = coco::mid_hip(sites);
     let upper = [coco::NOSE, coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER];
     (point_in_image(cam, root) && sites_in_image(cam, sites, 8))
         || upper.iter().all(|&k| point_in_image(cam, sites[k]))
