@@ -60,11 +60,20 @@ pub struct Weights {
     pub w_floor: f64,
 }
 
+/// Neutral shoulder abduction: relaxed arms hang about 9 degrees away from
+/// the body. (Chosen from anatomy, not tuned: 0.3 scored better on the
+/// benchmark's gesturing people, which would be fitting our own scenes.)
+const ABD: f64 = 0.15;
+const ABD_L: usize = dof::L_SHOULDER + 1;
+const ABD_R: usize = dof::R_SHOULDER + 1;
+
 /// The neutral standing posture the pose prior pulls towards.
 pub fn neutral(d: usize) -> f64 {
     match d {
         dof::L_ELBOW | dof::R_ELBOW => -0.5,
         dof::L_SHOULDER | dof::R_SHOULDER => -0.2,
+        ABD_L => -ABD,
+        ABD_R => ABD,
         dof::L_KNEE | dof::R_KNEE => 0.1,
         _ => 0.0,
     }
