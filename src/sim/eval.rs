@@ -39,6 +39,8 @@ pub struct Report {
     pub precision: f64,
     /// Root-aligned MPJPE over the 12 body joints, millimetres.
     pub mpjpe_mm: f64,
+    /// Root-aligned error of each of the 12 body joints (coco::BODY_JOINTS order), mm.
+    pub joint_err_mm: [f64; J],
     /// MPJPE after similarity Procrustes alignment, millimetres.
     pub pa_mpjpe_mm: f64,
     pub root_err_m: f64,
@@ -140,6 +142,7 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
     let (mut count_ok, mut count_abs) = (0usize, 0usize);
     let (mut n_truth, mut n_pred) = (0usize, 0usize);
     let mut sums = [0.0; 5]; // mpjpe, pa-mpjpe, root, root %, height
+    let mut joint_sums = [0.0; J];
     for (tf, pf) in truth.iter().zip(poses).take(n) {
         let live: Vec<usize> = (0..tf.persons.len())
             .filter(|&j| tf.persons[j].in_view)
@@ -166,7 +169,11 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
             let tj = joints(&t.keypoints3d).unwrap();
             let pj = joints(&p.keypoints3d).unwrap();
             let (rt, rp) = (mid_hip(&t.keypoints3d), mid_hip(&p.keypoints3d));
-            sums[0] += mean_dist(&tj.map(|v| v - rt), &pj.map(|v| v - rp)) * 1000.0;
+            let (ta, pa) = (tj.map(|v| v - rt), pj.map(|v| v - rp));
+            sums[0] += mean_dist(&ta, &pa) * 1000.0;
+            for j in 0..J {
+                joint_sums[j] += ta[j].distance(pa[j]) * 1000.0;
+            }
             sums[1] += procrustes_error(&pj, &tj) * 1000.0;
             let root_err = v3(&p.root).distance(v3(&t.root));
             sums[2] += root_err;
@@ -228,6 +235,7 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         recall: mean(matched as f64, n_truth),
         precision: mean(matched as f64, n_pred),
         mpjpe_mm: mean(sums[0], matched),
+        joint_err_mm: joint_sums.map(|v| mean(v, matched)),
         pa_mpjpe_mm: mean(sums[1], matched),
         root_err_m: mean(sums[2], matched),
         root_err_pct: mean(sums[3], matched),
@@ -253,6 +261,10 @@ impl fmt::Display for Report {
         let (p, np) = (v(self.precision, 4), self.predictions);
         writeln!(f, "{:w$}{p} ({m} of {np} predictions)", "precision")?;
         writeln!(f, "{:w$}{} mm (root-aligned)", "MPJPE", v(self.mpjpe_mm, 1))?;
+        let per_joint: Vec<String> = (coco::BODY_JOINTS.iter().zip(self.joint_err_mm))
+            .map(|(&k, e)| format!("{} {}", coco::NAMES[k], v(e, 0)))
+            .collect();
+        writeln!(f, "{:w$}{}", "per joint mm", per_joint.join(", "))?;
         writeln!(f, "{:w$}{} mm", "PA-MPJPE", v(self.pa_mpjpe_mm, 1))?;
         let (e, pct) = (v(self.root_err_m, 3), v(self.root_err_pct, 2));
         writeln!(f, "{:w$}{e} m ({pct} % of depth)", "root error")?;
@@ -370,6 +382,17 @@ mod tests {
             p.height_m += 0.05;
             true
         });
+        let wrist = coco::BODY_JOINTS
+            .iter()
+            .position(|&k| k == coco::LEFT_WRIST)
+            .unwrap();
+        assert!(near(r.joint_err_mm[wrist], 10.0), "{r}");
+        assert!(
+            (0..J)
+                .filter(|&j| j != wrist)
+                .all(|j| r.joint_err_mm[j] < 1e-9),
+            "{r}"
+        );
         assert!(
             near(r.mpjpe_mm, 10.0 / 12.0) && near(r.root_err_m, 0.0),
             "{r}"
