@@ -200,23 +200,13 @@ pub const MAX_PERSONS: usize = 32;
 impl Config {
     /// Parses TOML text; `path` names the source in messages.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
-        let cfg: Config = parse(text).map_err(|message| ConfigError::Parse {
-            path: path.to_string(),
-            message,
-        })?;
+        let cfg: Config = parse(text, path)?;
         let problems = cfg.validate();
-        if problems.is_empty() {
-            Ok(cfg)
-        } else {
-            Err(ConfigError::Invalid {
-                path: path.to_string(),
-                problems,
-            })
-        }
+        checked(cfg, problems, path)
     }
 
     /// The `[detector]` section of a config that need not have `[camera]`
-    /// (`mocapd detect`); with a `[camera]` the whole config is validated.
+    /// (`mocapd detect`); with any other section the whole config is validated.
     pub fn detector_from_toml(text: &str, path: &str) -> Result<DetectorConfig, ConfigError> {
         #[derive(Deserialize)]
         #[serde(deny_unknown_fields)]
@@ -227,41 +217,13 @@ impl Config {
             tracking: Option<toml::Value>,
             fit: Option<toml::Value>,
         }
-        let err = |message| ConfigError::Parse {
-            path: path.to_string(),
-            message,
-        };
-        let partial: DetectOnly = toml::from_str(text).map_err(|e| err(describe(text, &e, "")))?;
+        let partial: DetectOnly = parse(text, path)?;
         if partial.camera.is_some() || partial.tracking.is_some() || partial.fit.is_some() {
             return Ok(Config::from_toml(text, path)?.detector);
         }
-        let cfg = Config {
-            camera: CameraConfig {
-                width: 1,
-                height: 1,
-                fx: None,
-                fy: None,
-                cx: None,
-                cy: None,
-                hfov_deg: Some(60.0),
-                distortion: None,
-                height_m: None,
-                pitch_deg: 0.0,
-                roll_deg: 0.0,
-            },
-            tracking: TrackingConfig::default(),
-            fit: FitConfig::default(),
-            detector: partial.detector,
-        };
-        let problems = cfg.validate();
-        if problems.is_empty() {
-            Ok(cfg.detector)
-        } else {
-            Err(ConfigError::Invalid {
-                path: path.to_string(),
-                problems,
-            })
-        }
+        let mut problems = Vec::new();
+        partial.detector.validate_into(&mut problems);
+        checked(partial.detector, problems, path)
     }
 
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
@@ -384,25 +346,7 @@ impl Config {
             p.push("tracking.default_height_m must lie within [min_height_m, max_height_m]".into());
         }
 
-        let d = &self.detector;
-        if d.input_size % 32 != 0 || !(96..=1024).contains(&d.input_size) {
-            p.push(format!(
-                "detector.input_size = {} must be a multiple of 32 in 96..=1024",
-                d.input_size
-            ));
-        }
-        unit(&mut p, "detector.min_score", d.min_score);
-        range_u(&mut p, "detector.threads", d.threads, 1, 64);
-        range_u(&mut p, "detector.warmup", d.warmup, 0, 100);
-        if !["disable", "basic", "extended", "all"].contains(&d.optimization.as_str()) {
-            p.push(format!(
-                "detector.optimization = \"{}\" is not known (use disable, basic, extended or all)",
-                d.optimization
-            ));
-        }
-        if d.model.is_empty() {
-            p.push("detector.model must name an ONNX file".into());
-        }
+        self.detector.validate_into(&mut p);
 
         let f = &self.fit;
         range_u(&mut p, "fit.iterations", f.iterations, 1, MAX_ITERATIONS);
@@ -443,6 +387,31 @@ impl Config {
     }
 }
 
+impl DetectorConfig {
+    /// Appends the section's problems, each naming its key.
+    fn validate_into(&self, p: &mut Vec<String>) {
+        let d = self;
+        if d.input_size % 32 != 0 || !(96..=1024).contains(&d.input_size) {
+            p.push(format!(
+                "detector.input_size = {} must be a multiple of 32 in 96..=1024",
+                d.input_size
+            ));
+        }
+        unit(p, "detector.min_score", d.min_score);
+        range_u(p, "detector.threads", d.threads, 1, 64);
+        range_u(p, "detector.warmup", d.warmup, 0, 100);
+        if !["disable", "basic", "extended", "all"].contains(&d.optimization.as_str()) {
+            p.push(format!(
+                "detector.optimization = \"{}\" is not known (use disable, basic, extended or all)",
+                d.optimization
+            ));
+        }
+        if d.model.is_empty() {
+            p.push("detector.model must name an ONNX file".into());
+        }
+    }
+}
+
 fn unit(p: &mut Vec<String>, key: &str, v: f64) {
     if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
         p.push(format!("{key} = {v} must be in [0, 1]"));
@@ -461,8 +430,27 @@ fn range_u(p: &mut Vec<String>, key: &str, v: u32, lo: u32, hi: u32) {
     }
 }
 
+/// `Ok(value)` if no problem was found, else every problem.
+fn checked<T>(value: T, problems: Vec<String>, file: &str) -> Result<T, ConfigError> {
+    if problems.is_empty() {
+        Ok(value)
+    } else {
+        Err(ConfigError::Invalid {
+            path: file.to_string(),
+            problems,
+        })
+    }
+}
+
 /// Deserialises, naming the line and the key path of a fault.
-fn parse(text: &str) -> Result<Config, String> {
+fn parse<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, ConfigError> {
+    parse_text(text).map_err(|message| ConfigError::Parse {
+        path: file.to_string(),
+        message,
+    })
+}
+
+fn parse_text<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
     let de = toml::Deserializer::parse(text).map_err(|e| describe(text, &e, ""))?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();

@@ -158,9 +158,8 @@ fn run(cmd: Command) -> Result<(), Error> {
             let output = open_output(&out)?;
             let s = mocapd::offline::run_detect(&detector, &source, fps, output)?;
             let median = |f: fn(&mocapd::detect::Timing) -> u64| {
-                let mut v: Vec<u64> = s.timings.iter().map(f).collect();
-                v.sort_unstable();
-                v.get(v.len() / 2).copied().unwrap_or(0) as f64 / 1e6
+                let ms: Vec<f64> = s.timings.iter().map(|t| f(t) as f64 / 1e6).collect();
+                mocapd::bench::quantile(&ms, 0.5)
             };
             tracing::info!(
                 frames = s.frames,

@@ -7,7 +7,8 @@ use mocapd::config::Config;
 use mocapd::formats::PoseFrame;
 use mocapd::sim::{evaluate, Report, TruthFrame};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+mod common;
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("mocapd-scene-{}-{name}", std::process::id()));
@@ -16,10 +17,7 @@ fn dir(name: &str) -> PathBuf {
 }
 
 fn mocapd(args: &[&str]) {
-    let o = Command::new(env!("CARGO_BIN_EXE_mocapd"))
-        .args(args)
-        .output()
-        .unwrap();
+    let o = common::run_mocapd(args, b"", None);
     assert!(
         o.status.success(),
         "mocapd {args:?}: {}",

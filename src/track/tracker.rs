@@ -253,13 +253,9 @@ impl Tracker {
         n
     }
 
-    fn weights(&self, size_px: f64) -> Weights {
-        weights(&self.fit_cfg, size_px)
-    }
-
     /// Fits track `i` to its matched observation and refines its height.
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
-        let w = self.weights(self.tracks[i].pred_size);
+        let w = weights(&self.fit_cfg, self.tracks[i].pred_size);
         let iterations = self.fit_cfg.iterations;
         self.stats.fitted_last_step += 1;
         let t = &mut self.tracks[i];
