@@ -139,6 +139,35 @@ impl Camera {
             .unwrap_or(raw)
     }
 
+    /// Jacobian of [`Camera::distort`] at an ideal pixel: raw pixels per
+    /// ideal pixel. It maps an ideal-pixel residual into the raw image, where
+    /// the detector's noise is the same in every direction.
+    pub fn distort_jacobian(&self, ideal: DVec2) -> DMat2 {
+        let n = self.px_to_norm(ideal);
+        let jn = match self.distortion {
+            Distortion::None => return DMat2::IDENTITY,
+            Distortion::OpenCv { .. } => self.opencv_with_jacobian(n).1,
+            Distortion::Fisheye { k1, k2, k3, k4 } => {
+                // x_d = x s(r), s = theta_d(atan r) / r: J = s I + s'(r) / r x x^T.
+                let r = n.length();
+                if r < 1e-9 {
+                    DMat2::IDENTITY
+                } else {
+                    let theta = r.atan();
+                    let (td, dtd) = fisheye_theta_d(theta, [k1, k2, k3, k4]);
+                    let s = td / r;
+                    let ds = (dtd / (1.0 + r * r) - s) / r;
+                    let outer = DMat2::from_cols(n * n.x, n * n.y);
+                    DMat2::from_diagonal(DVec2::splat(s)) + outer * (ds / r)
+                }
+            }
+        };
+        // Pixels = diag(f) * normalised: J_px = diag(f) J_n diag(1 / f).
+        let f = DMat2::from_diagonal(DVec2::new(self.fx, self.fy));
+        let inv_f = DMat2::from_diagonal(DVec2::new(1.0 / self.fx, 1.0 / self.fy));
+        f * jn * inv_f
+    }
+
     pub fn project_raw(&self, p: DVec3) -> DVec2 {
         self.distort(self.project(p))
     }
@@ -217,7 +246,8 @@ impl Camera {
 fn fisheye_theta_d(theta: f64, k: [f64; 4]) -> (f64, f64) {
     let t2 = theta * theta;
     let poly = 1.0 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3])));
-    let dpoly = t2 * (3.0 * k[0] + t2 * (5.0 * k[1] + t2 * (7.0 * k[2] + t2 * 9.0 * k[3])));
+    // theta * d poly / d theta
+    let dpoly = t2 * (2.0 * k[0] + t2 * (4.0 * k[1] + t2 * (6.0 * k[2] + t2 * 8.0 * k[3])));
     (theta * poly, poly + dpoly)
 }
 
@@ -402,6 +432,27 @@ mod tests {
         let raw = c.distort(DVec2::new(620.0, 640.0));
         close2(raw, DVec2::new(571.10889786, 574.81186381), 1e-7);
         close2(c.undistort(raw), DVec2::new(620.0, 640.0), 1e-9);
+    }
+
+    #[test]
+    fn distort_jacobian_matches_finite_differences() {
+        let mut c = Camera::pinhole(640, 480, 300.0, 320.0, 320.0, 240.0);
+        let h = 1e-4;
+        for d in [
+            D::None,
+            D::opencv([-0.28, 0.08, 5e-4, -3e-4, 0.001]),
+            D::fisheye([0.05, 0.01, -0.002, 5e-4]),
+        ] {
+            c.distortion = d;
+            for (u, v) in [(320.0, 240.0), (20.0, 30.0), (600.0, 400.0), (321.0, 100.0)] {
+                let p = DVec2::new(u, v);
+                let j = c.distort_jacobian(p);
+                for (axis, e) in [DVec2::X, DVec2::Y].into_iter().enumerate() {
+                    let fd = (c.distort(p + e * h) - c.distort(p - e * h)) / (2.0 * h);
+                    close2(fd, j.col(axis), 1e-6);
+                }
+            }
+        }
     }
 
     #[test]
