@@ -17,7 +17,7 @@ use crate::body::skeleton::{dof, LIMITS};
 use crate::body::{Pose, Skeleton, NUM_DOFS};
 use crate::camera::{Camera, Floor};
 use crate::coco::{self, NUM_KEYPOINTS};
-use glam::{DVec2, DVec3};
+use glam::{DMat2, DVec2, DVec3};
 use nalgebra::{SMatrix, SVector};
 
 pub type Mat = SMatrix<f64, NUM_DOFS, NUM_DOFS>;
@@ -39,6 +39,10 @@ pub struct Observation {
     pub uv: [DVec2; NUM_KEYPOINTS],
     /// Confidence per keypoint; 0 = not seen.
     pub conf: [f64; NUM_KEYPOINTS],
+    /// Per keypoint, the lens distortion's Jacobian at `uv` (raw pixels per
+    /// ideal pixel; identity without distortion). Residuals are measured in
+    /// raw pixels through it, where the detector's noise is isotropic.
+    pub to_raw: [DMat2; NUM_KEYPOINTS],
 }
 
 impl Default for Observation {
@@ -46,6 +50,24 @@ impl Default for Observation {
         Observation {
             uv: [DVec2::ZERO; NUM_KEYPOINTS],
             conf: [0.0; NUM_KEYPOINTS],
+            to_raw: [DMat2::IDENTITY; NUM_KEYPOINTS],
+        }
+    }
+}
+
+impl Observation {
+    /// Mean linear scale of raw over ideal pixels at the seen keypoints (1
+    /// without distortion): turns an ideal-pixel size into raw pixels.
+    pub fn raw_scale(&self) -> f64 {
+        let (mut sum, mut n) = (0.0, 0.0);
+        for k in (0..NUM_KEYPOINTS).filter(|&k| self.conf[k] > 0.0) {
+            sum += self.to_raw[k].determinant().abs().sqrt();
+            n += 1.0;
+        }
+        if n > 0.0 {
+            sum / n
+        } else {
+            1.0
         }
     }
 }
@@ -145,7 +167,7 @@ impl Problem<'_> {
                 e += c;
                 continue;
             }
-            let r2 = (self.cam.project(p) - self.obs.uv[k]).length_squared();
+            let r2 = (self.obs.to_raw[k] * (self.cam.project(p) - self.obs.uv[k])).length_squared();
             e += c * (1.0 - (-r2 * inv_s2).exp());
         }
         if let Some((r, _, _)) = self.floor_residual(pose) {
@@ -214,7 +236,12 @@ impl Problem<'_> {
                 continue;
             }
             let (uv, [du, dv]) = self.cam.project_jacobian(p);
-            let r = uv - self.obs.uv[k];
+            let a = self.obs.to_raw[k];
+            let r = a * (uv - self.obs.uv[k]);
+            let (du, dv) = (
+                du * a.x_axis.x + dv * a.y_axis.x,
+                du * a.x_axis.y + dv * a.y_axis.y,
+            );
             let wgt = c * (-r.length_squared() * inv_s2).exp() * inv_s2;
             if wgt < 1e-12 {
                 continue;
@@ -294,6 +321,12 @@ mod tests {
         for k in 0..NUM_KEYPOINTS {
             obs.uv[k] = cam.project(skel.site(&pose, k)) + DVec2::new(7.0 * (k as f64).sin(), 5.0);
             obs.conf[k] = 0.5 + 0.02 * k as f64;
+            // A lens Jacobian that scales and shears, as near a wide-angle edge.
+            let t = k as f64 * 0.1;
+            obs.to_raw[k] = DMat2::from_cols(
+                DVec2::new(0.6 + 0.02 * t, 0.1 * t),
+                DVec2::new(-0.05 * t, 0.8),
+            );
         }
         let q_pred = q.map(|v| v + 0.03);
         let p = Problem {

@@ -24,6 +24,12 @@ use glam::{DVec2, DVec3};
 pub const MAX_DETECTIONS: usize = 32;
 /// Fewest keypoints for a detection to start a track.
 const BIRTH_MIN_KEYPOINTS: usize = 6;
+/// The limbs' DOFs: shoulders, elbows, hips, knees.
+const LIMB_DOFS: std::ops::RangeInclusive<usize> = dof::L_SHOULDER..=dof::R_KNEE;
+/// How much more energy (a quarter of one confident keypoint's robust
+/// term) the limbs' refit from the neutral posture may have and still win
+/// over the annealed birth fit: within it the image does not tell the two apart.
+const LIMB_TIE_ENERGY: f64 = 0.25;
 /// Fewest keypoints a detection and a track must share to be compared.
 const MIN_SHARED: usize = 3;
 /// Weight of the previous velocity in the smoothed velocity that predicts the
@@ -246,6 +252,7 @@ impl Tracker {
                 } else {
                     DVec2::ZERO
                 };
+                o.to_raw[k] = self.cam.distort_jacobian(o.uv[k]);
             }
             self.scores[n] = det.score;
             n += 1;
@@ -255,7 +262,7 @@ impl Tracker {
 
     /// Fits track `i` to its matched observation and refines its height.
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
-        let w = weights(&self.fit_cfg, self.tracks[i].pred_size);
+        let w = weights(&self.fit_cfg, self.tracks[i].pred_size * obs.raw_scale());
         let iterations = self.fit_cfg.iterations;
         self.stats.fitted_last_step += 1;
         let t = &mut self.tracks[i];
@@ -319,7 +326,7 @@ impl Tracker {
         t.fitted = 0;
         refine_height(&self.cam, cfg, t, &obs);
         let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
-        let size = init::person_size_2d(&obs);
+        let size = init::person_size_2d(&obs) * obs.raw_scale();
         let prob = Problem {
             skel: &t.skel,
             cam: &self.cam,
@@ -345,7 +352,24 @@ impl Tracker {
                 best = (st.energy_after, q);
             }
         }
-        let q = best.1;
+        // Design: a limb seen along the line of sight has two depth
+        // solutions with the same image (elbow or knee nearer or farther).
+        // The annealed fit above can jump into either; the limbs are fitted
+        // again from the neutral posture with the nominal kernel, which
+        // reaches the solution nearest to it (the smallest articulation that
+        // explains the image), kept unless the data clearly prefer the first.
+        let mut q = best.1;
+        for d in LIMB_DOFS {
+            q[d] = fit::energy::neutral(d);
+        }
+        let schedule = Schedule {
+            iterations: self.fit_cfg.birth_iterations,
+            anneal: 1.0,
+        };
+        let st = fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
+        if st.energy_after > best.0 + LIMB_TIE_ENERGY {
+            q = best.1;
+        }
         t.skel.forward(&q, &mut self.ws.pose);
         commit(&self.cam, t, q, &self.ws.pose);
         t.score = score;
@@ -467,6 +491,7 @@ fn mirrored(o: &Observation) -> Observation {
     for k in 0..NUM_KEYPOINTS {
         m.uv[k] = o.uv[MIRROR[k]];
         m.conf[k] = o.conf[MIRROR[k]];
+        m.to_raw[k] = o.to_raw[MIRROR[k]];
     }
     m
 }
