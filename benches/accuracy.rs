@@ -2,7 +2,8 @@
 //! paper's two ablations (no skeleton personalisation, no initial
 //! localisation), one table row each. `cargo bench --bench accuracy`.
 //! MOCAPD_BENCH_EXTRA appends TOML to every config (for tuning runs);
-//! MOCAPD_BENCH_SEEDS sets how many seeds each row averages (default 3).
+//! MOCAPD_BENCH_SEEDS sets how many seeds each row averages (default 6:
+//! fewer let one person's depth-mirrored limb swing a row by several mm).
 
 use mocapd::bench::{quantile, run_scene, scene_config};
 use mocapd::sim::{generate, Report, Scenario};
@@ -22,7 +23,7 @@ fn main() {
     let seeds: u64 = std::env::var("MOCAPD_BENCH_SEEDS")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
+        .unwrap_or(6);
     let variants = [
         ("full method", ""),
         (

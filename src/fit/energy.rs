@@ -5,6 +5,7 @@
 //!      + w_L sum_d (s_L * violation_d)^2                                (joint limits)
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior)
+//!      + w_P (p_H * (hip_flex_L + hip_flex_R))^2                        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact)
 //!
 //! Maximising the paper's E_fit - w_L E_L - w_A E_A is minimising this. The
@@ -30,6 +31,16 @@ const ACCEL_TRANSLATION: f64 = 20.0;
 const ACCEL_ROTATION: f64 = 10.0;
 const ARM_PRIOR: f64 = 0.15;
 const LEG_PRIOR: f64 = 0.5;
+/// Hip flexion has a joint prior, the way gait data is distributed: the two
+/// hips swing in anti-phase (the stride, up to +-0.35 rad in walking), while
+/// both thighs forward or back together (sitting, leaning) is rarer. The
+/// stride mode gets a quarter of the limbs' stiffness (HIP_FLEX_PRIOR per hip);
+/// the common mode keeps exactly the stiffness it had with LEG_PRIOR per hip:
+/// 2 HIP_FLEX^2 + 4 HIP_COMMON^2 = 2 LEG^2. Without it, a leg seen along the
+/// line of sight (walking towards or away from the camera) was explained by
+/// the depth-mirrored solution with both legs forward.
+const HIP_FLEX_PRIOR: f64 = 0.5 * LEG_PRIOR;
+const HIP_COMMON_PRIOR: f64 = 0.306_186_217_847_897_2; // sqrt((LEG^2 - HIP_FLEX^2) / 2)
 /// Floor-contact scale per metre of the standing ankle's height error.
 const FLOOR_SCALE: f64 = 10.0;
 
@@ -112,6 +123,7 @@ fn pose_scale(d: usize) -> f64 {
         // Twists of the limbs are hardly visible in 2D: hold them firmly.
         _ if d == L_SHOULDER + 2 || d == R_SHOULDER + 2 || d == L_HIP + 2 || d == R_HIP + 2 => 1.5,
         _ if (L_SHOULDER..L_HIP).contains(&d) => ARM_PRIOR,
+        L_HIP | R_HIP => HIP_FLEX_PRIOR,
         _ if d >= L_HIP => LEG_PRIOR,
         _ => 0.0,
     }
@@ -176,8 +188,14 @@ impl Problem<'_> {
         e + self.prior_energy(q)
     }
 
+    /// The hips' common-mode flexion, scaled (see HIP_COMMON_PRIOR).
+    fn hip_common(q: &[f64; NUM_DOFS]) -> f64 {
+        let (l, r) = (dof::L_HIP, dof::R_HIP);
+        HIP_COMMON_PRIOR * (q[l] + q[r] - neutral(l) - neutral(r))
+    }
+
     fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
-        let mut e = 0.0;
+        let mut e = self.w.w_pose * Self::hip_common(q).powi(2);
         for d in 0..NUM_DOFS {
             for (k, r) in self.diagonal_terms(q, d) {
                 e += k * r * r;
@@ -296,6 +314,15 @@ impl Problem<'_> {
                 g[d] += k * r;
             }
         }
+        // The common mode's residual has the Jacobian HIP_COMMON on both hips.
+        let (w, r) = (self.w.w_pose, Self::hip_common(q));
+        let p = HIP_COMMON_PRIOR;
+        for a in [dof::L_HIP, dof::R_HIP] {
+            g[a] += w * p * r;
+            for b in [dof::L_HIP, dof::R_HIP] {
+                h[(a, b)] += w * p * p;
+            }
+        }
     }
 }
 
@@ -303,6 +330,20 @@ impl Problem<'_> {
 mod tests {
     use super::*;
     use crate::body::BodyDims;
+
+    #[test]
+    fn hip_prior_keeps_the_common_mode_and_softens_the_stride() {
+        let stiffness = |dl: f64, dr: f64| {
+            let mut q = [0.0; NUM_DOFS];
+            q[dof::L_HIP] = dl;
+            q[dof::R_HIP] = dr;
+            let diag = |d: usize| (pose_scale(d) * q[d]).powi(2);
+            diag(dof::L_HIP) + diag(dof::R_HIP) + Problem::hip_common(&q).powi(2)
+        };
+        let old = 2.0 * LEG_PRIOR * LEG_PRIOR; // per unit of each mode, before
+        assert!((stiffness(1.0, 1.0) - old).abs() < 1e-12);
+        assert!((stiffness(1.0, -1.0) - old / 4.0).abs() < 1e-12);
+    }
 
     #[test]
     fn gradient_matches_finite_differences_of_the_energy() {
