@@ -124,7 +124,10 @@ fn distorted_lens_scene_is_fitted() {
     let (r, _) = run("distorted", "");
     eprintln!("{r}");
     assert!(r.count_accuracy >= 0.88 && r.recall >= 0.95, "{r}");
-    assert!(r.mpjpe_mm <= 130.0 && r.root_err_pct <= 5.0, "{r}");
+    assert!(r.root_err_pct <= 5.0, "{r}");
+    // 49.7 mm on this seed; 70.1 mm without the raw-pixel residuals and the
+    // limbs' refit at birth (the waver's raised arm left depth-mirrored).
+    assert!(r.mpjpe_mm <= 62.0, "{r}");
 }
 
 /// The paper's optimiser: plain gradient steps with a fixed narrow kernel.
