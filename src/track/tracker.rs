@@ -495,3 +495,46 @@ fn mirrored(o: &Observation) -> Observation {
     }
     m
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{generate, Scenario};
+
+    /// The waver at the wide-angle edge of the distorted scene (seed 1)
+    /// holds his left arm out sideways; the depth-mirrored arm, pointing at
+    /// the camera, projects almost the same. The track born from his first
+    /// detection must have the arm where it is (the annealed birth fit alone
+    /// left it mirrored, elbow 0.5 m off, for the whole track).
+    #[test]
+    fn birth_keeps_a_raised_arm_out_of_its_depth_mirror() {
+        let scene = generate(Scenario::Distorted, 1, 1.0);
+        let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+        let mut tracker = Tracker::new(&cfg);
+        tracker.step(&scene.detections[0].persons);
+        let truth = scene.truth[0]
+            .persons
+            .iter()
+            .find(|p| p.gt_id == 1)
+            .unwrap();
+        let root = DVec3::from_array(truth.root);
+        let track = tracker
+            .tracks
+            .iter()
+            .filter(|t| t.active)
+            .min_by(|a, b| {
+                let d = |t: &Track| coco::mid_hip(&t.sites).distance(root);
+                d(a).total_cmp(&d(b))
+            })
+            .expect("a track was started");
+        let (sho, elb) = (coco::LEFT_SHOULDER, coco::LEFT_ELBOW);
+        let upper_arm = |s: &[DVec3]| s[elb] - s[sho];
+        let truth_sites: Vec<DVec3> = truth
+            .keypoints3d
+            .iter()
+            .map(|p| DVec3::from_array(*p))
+            .collect();
+        let err = upper_arm(&track.sites).distance(upper_arm(&truth_sites));
+        assert!(err < 0.12, "upper arm off by {err:.3} m");
+    }
+}
