@@ -179,13 +179,19 @@ impl Problem<'_> {
                 e += c;
                 continue;
             }
-            let r2 = (self.obs.to_raw[k] * (self.cam.project(p) - self.obs.uv[k])).length_squared();
+            let r2 = self.residual(k, self.cam.project(p)).length_squared();
             e += c * (1.0 - (-r2 * inv_s2).exp());
         }
         if let Some((r, _, _)) = self.floor_residual(pose) {
             e += self.w.w_floor * (FLOOR_SCALE * r).powi(2);
         }
         e + self.prior_energy(q)
+    }
+
+    /// Keypoint `k`'s reprojection residual in raw pixels, from the model's
+    /// ideal-pixel projection `uv`.
+    fn residual(&self, k: usize, uv: DVec2) -> DVec2 {
+        self.obs.to_raw[k] * (uv - self.obs.uv[k])
     }
 
     /// The hips' common-mode flexion, scaled (see HIP_COMMON_PRIOR).
@@ -255,7 +261,7 @@ impl Problem<'_> {
             }
             let (uv, [du, dv]) = self.cam.project_jacobian(p);
             let a = self.obs.to_raw[k];
-            let r = a * (uv - self.obs.uv[k]);
+            let r = self.residual(k, uv);
             let (du, dv) = (
                 du * a.x_axis.x + dv * a.y_axis.x,
                 du * a.x_axis.y + dv * a.y_axis.y,

@@ -18,7 +18,7 @@ use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
 use crate::fit::{self, Observation, Problem, Schedule, Solver, Weights, Workspace};
 use crate::formats::DetPerson;
-use glam::{DVec2, DVec3};
+use glam::{DMat2, DVec2, DVec3};
 
 /// Detections considered per frame.
 pub const MAX_DETECTIONS: usize = 32;
@@ -246,13 +246,12 @@ impl Tracker {
             let o = &mut self.obs[n];
             for (k, [u, v, c]) in det.keypoints.iter().copied().enumerate() {
                 let ok = c >= self.track_cfg.min_keypoint_conf && c > 0.0;
-                o.conf[k] = if ok { c } else { 0.0 };
-                o.uv[k] = if ok {
-                    self.cam.undistort(DVec2::new(u, v))
+                (o.conf[k], o.uv[k], o.to_raw[k]) = if ok {
+                    let ideal = self.cam.undistort(DVec2::new(u, v));
+                    (c, ideal, self.cam.distort_jacobian(ideal))
                 } else {
-                    DVec2::ZERO
+                    (0.0, DVec2::ZERO, DMat2::IDENTITY)
                 };
-                o.to_raw[k] = self.cam.distort_jacobian(o.uv[k]);
             }
             self.scores[n] = det.score;
             n += 1;
