@@ -67,6 +67,20 @@ impl Default for Observation {
 }
 
 impl Observation {
+    /// Every keypoint of `skel` at `q` seen exactly, confidence `conf`
+    /// (test scenes).
+    #[cfg(test)]
+    pub(crate) fn perfect(skel: &Skeleton, cam: &Camera, q: &[f64; NUM_DOFS], conf: f64) -> Self {
+        let mut pose = Pose::default();
+        skel.forward(q, &mut pose);
+        let mut obs = Observation::default();
+        for k in 0..NUM_KEYPOINTS {
+            obs.uv[k] = cam.project(skel.site(&pose, k));
+            obs.conf[k] = conf;
+        }
+        obs
+    }
+
     /// Mean linear scale of raw over ideal pixels at the seen keypoints (1
     /// without distortion): turns an ideal-pixel size into raw pixels.
     pub fn raw_scale(&self) -> f64 {

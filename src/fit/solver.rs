@@ -203,13 +203,7 @@ mod tests {
         truth[dof::L_ELBOW] = -0.9;
         truth[dof::R_HIP] = -0.4;
         truth[dof::R_KNEE] = 0.7;
-        let mut pose = Pose::default();
-        skel.forward(&truth, &mut pose);
-        let mut obs = Observation::default();
-        for k in 0..NUM_KEYPOINTS {
-            obs.uv[k] = cam.project(skel.site(&pose, k));
-            obs.conf[k] = 0.9;
-        }
+        let obs = Observation::perfect(&skel, &cam, &truth, 0.9);
         (skel, cam, truth, obs)
     }
 

@@ -222,7 +222,6 @@ pub fn in_view(cam: &Camera, sites: &[DVec3; NUM_KEYPOINTS]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::body::Pose;
 
     fn scene(h: f64) -> (Camera, Floor, Skeleton, Observation, [f64; NUM_DOFS]) {
         let mut cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
@@ -238,13 +237,7 @@ mod tests {
         q[dof::TX] = root.x;
         q[dof::TY] = root.y;
         q[dof::TZ] = root.z;
-        let mut pose = Pose::default();
-        skel.forward(&q, &mut pose);
-        let mut obs = Observation::default();
-        for k in 0..NUM_KEYPOINTS {
-            obs.uv[k] = cam.project(skel.site(&pose, k));
-            obs.conf[k] = 0.9;
-        }
+        let obs = Observation::perfect(&skel, &cam, &q, 0.9);
         (cam, floor, skel, obs, q)
     }
 
