@@ -43,7 +43,7 @@ impl Error {
             Error::Config(_) => 78,
             Error::Source(SourceError::Unsupported { .. }) => 64,
             Error::Source(SourceError::BadData { .. }) => 65,
-            Error::Source(SourceError::Io { .. }) => 74,
+            Error::Source(SourceError::Io { .. } | SourceError::Lost { .. }) => 74,
             // A model or library that is not there cannot be read (74); one
             // whose content is wrong (checksum, shapes) is bad data (65).
             Error::Detect(DetectError::NoLibrary { .. } | DetectError::Library { .. }) => 74,

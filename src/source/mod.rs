@@ -31,10 +31,15 @@ pub enum SourceError {
     BadData { uri: String, message: String },
     #[error("{uri}: {source}")]
     Io { uri: String, source: std::io::Error },
+    /// A live source (a camera) stopped delivering: unplugged, stalled or
+    /// reset. The daemon logs "camera lost", retries with backoff and
+    /// resumes; it is never fatal for a live source.
+    #[error("{uri}: camera lost: {message}")]
+    Lost { uri: String, message: String },
 }
 
-/// A stream of frames.
-pub trait FrameSource {
+/// A stream of frames; `Send` so the daemon's capture thread can own it.
+pub trait FrameSource: Send {
     /// Reads the next frame into `frame`; false at the end of the stream.
     fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, SourceError>;
 }

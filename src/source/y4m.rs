@@ -118,7 +118,7 @@ fn parse_chroma(v: &str) -> Option<Chroma> {
     })
 }
 
-impl<R: BufRead> FrameSource for Y4mSource<R> {
+impl<R: BufRead + Send> FrameSource for Y4mSource<R> {
     fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, SourceError> {
         self.line.clear();
         let n = self
