@@ -3,9 +3,8 @@
 //! `cargo bench`, `mocapd bench` and the integration tests.
 
 use crate::config::Config;
-use crate::offline::pose_frame;
 use crate::sim::{evaluate, Report, Scene};
-use crate::track::Tracker;
+use crate::stage::Stage;
 use std::time::Instant;
 
 /// The result of one scene run.
@@ -23,20 +22,32 @@ pub fn scene_config(scene: &Scene, extra: &str) -> Config {
 
 /// Runs `scene` through a tracker built from `cfg`.
 pub fn run_scene(cfg: &Config, scene: &Scene) -> Run {
-    let mut tracker = Tracker::new(cfg);
+    run_frames(cfg, scene, |_| true)
+}
+
+/// Runs the frames of `scene` that `keep(index)` selects (e.g. every other
+/// one, as a daemon dropping frames would) and scores them against the
+/// same frames' truth.
+pub fn run_frames(cfg: &Config, scene: &Scene, keep: impl Fn(usize) -> bool) -> Run {
+    let mut stage = Stage::new(cfg);
     let mut poses = Vec::with_capacity(scene.detections.len());
+    let mut truth = Vec::with_capacity(scene.truth.len());
     let mut ns_per_person = Vec::with_capacity(scene.detections.len());
-    for f in &scene.detections {
+    for (i, f) in scene.detections.iter().enumerate() {
+        if !keep(i) {
+            continue;
+        }
         let start = Instant::now();
-        tracker.step(&f.persons);
+        stage.process(f.frame, f.t, &f.persons);
         let ns = start.elapsed().as_nanos() as f64;
-        let fitted = tracker.stats.fitted_last_step;
+        let fitted = stage.tracker().stats.fitted_last_step;
         if fitted > 0 {
             ns_per_person.push(ns / fitted as f64);
         }
-        poses.push(pose_frame(&tracker, f.frame, f.t));
+        poses.push(stage.poses().clone());
+        truth.push(scene.truth[i].clone());
     }
-    let report = evaluate(tracker.camera(), &scene.truth, &poses);
+    let report = evaluate(stage.tracker().camera(), &truth, &poses);
     Run {
         report,
         ns_per_person,

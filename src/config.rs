@@ -111,8 +111,12 @@ pub struct TrackingConfig {
     pub birth_score: f64,
     /// Consecutive frames a candidate must be seen before it is confirmed.
     pub birth_frames: u32,
-    /// Consecutive missed (or low-score) frames after which a track is deleted.
-    pub death_frames: u32,
+    /// Seconds of stream time a confirmed track may go unseen (missed or
+    /// low-score) before it is deleted.
+    pub death_s: f64,
+    /// Legacy: consecutive missed frames instead of `death_s` (depends on the
+    /// frame rate and on frames the daemon drops).
+    pub death_frames: Option<u32>,
     /// A matched detection scoring below this counts as a miss for its track.
     pub keep_score: f64,
     /// Upper bound on simultaneous tracks (candidates included).
@@ -135,7 +139,8 @@ impl Default for TrackingConfig {
             localize_init: true,
             birth_score: 0.5,
             birth_frames: 2,
-            death_frames: 8,
+            death_s: 0.25,
+            death_frames: None,
             keep_score: 0.25,
             max_persons: 8,
             gate: 1.0,
@@ -322,7 +327,15 @@ impl Config {
         unit(&mut p, "tracking.keep_score", t.keep_score);
         unit(&mut p, "tracking.min_keypoint_conf", t.min_keypoint_conf);
         range_u(&mut p, "tracking.birth_frames", t.birth_frames, 1, 1000);
-        range_u(&mut p, "tracking.death_frames", t.death_frames, 1, 100_000);
+        if let Some(n) = t.death_frames {
+            range_u(&mut p, "tracking.death_frames", n, 1, 100_000);
+        }
+        if !(t.death_s.is_finite() && t.death_s > 0.0 && t.death_s <= 3600.0) {
+            p.push(format!(
+                "tracking.death_s = {} must be in (0, 3600] seconds",
+                t.death_s
+            ));
+        }
         range_u(&mut p, "tracking.height_frames", t.height_frames, 1, 10_000);
         if t.max_persons == 0 || t.max_persons > MAX_PERSONS {
             p.push(format!(

@@ -12,11 +12,29 @@ pub struct ImageSize {
     pub height: u32,
 }
 
+/// One COCO-17 keypoint per entry: `[u, v, c]` (detections) or `[x, y, z]`.
+pub type Keypoints = [[f64; 3]; NUM_KEYPOINTS];
+
 /// One detected person: score and COCO-17 keypoints `[u, v, c]` in raw pixels.
+///
+/// Design: fixed-size arrays, not a `Vec` per person, so the daemon's
+/// detect -> track -> fit loop allocates nothing per frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DetPerson {
     pub score: f64,
-    pub keypoints: Vec<[f64; 3]>,
+    #[serde(deserialize_with = "coco17")]
+    pub keypoints: Keypoints,
+}
+
+/// Reads a JSON array of exactly 17 points, naming the count otherwise.
+fn coco17<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Keypoints, D::Error> {
+    let v: Vec<[f64; 3]> = Vec::deserialize(d)?;
+    v.as_slice().try_into().map_err(|_| {
+        serde::de::Error::custom(format!(
+            "{} keypoints, expected {NUM_KEYPOINTS} (COCO-17)",
+            v.len()
+        ))
+    })
 }
 
 /// One frame of the detections stream.
@@ -35,7 +53,16 @@ pub struct PosePerson {
     pub score: f64,
     pub height_m: f64,
     pub root: [f64; 3],
-    pub keypoints3d: Vec<[f64; 3]>,
+    #[serde(deserialize_with = "coco17")]
+    pub keypoints3d: Keypoints,
+    /// Optional (extension): this frame's 2D detection confidence of each
+    /// COCO-17 point; 0 = not seen, so the point is posed by the priors
+    /// alone (a seated driver's legs), not measured.
+    #[serde(default)]
+    pub keypoints_conf: [f64; NUM_KEYPOINTS],
+    /// Optional (extension): stream time the person was first detected, s.
+    #[serde(default)]
+    pub t_first_seen: f64,
 }
 
 /// One frame of the poses stream; `count == persons.len()`.
@@ -147,12 +174,6 @@ impl<R: BufRead> DetectionReader<R> {
             let at = format!("frame {} persons[{i}]", f.frame);
             if !(p.score.is_finite() && (0.0..=1.0).contains(&p.score)) {
                 return Err(self.bad(format!("{at}: score {} is not in [0, 1]", p.score)));
-            }
-            if p.keypoints.len() != NUM_KEYPOINTS {
-                return Err(self.bad(format!(
-                    "{at}: {} keypoints, expected {NUM_KEYPOINTS} (COCO-17)",
-                    p.keypoints.len()
-                )));
             }
             for (k, [u, v, c]) in p.keypoints.iter().enumerate() {
                 if !(u.is_finite() && v.is_finite()) {

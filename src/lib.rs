@@ -18,4 +18,5 @@ pub mod formats;
 pub mod offline;
 pub mod sim;
 pub mod source;
+pub mod stage;
 pub mod track;

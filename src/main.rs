@@ -139,6 +139,9 @@ fn run(cmd: Command) -> Result<(), Error> {
                 swaps_fixed = s.stats.swaps_fixed,
                 "fit done"
             );
+            if let Some(why) = &s.nobody_counted {
+                tracing::warn!("{why}");
+            }
             Ok(())
         }
         Command::CheckConfig { file } => check_config(&file),

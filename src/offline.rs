@@ -7,44 +7,21 @@ use crate::config::Config;
 use crate::config::DetectorConfig;
 use crate::detect::{Detector, Timing};
 use crate::error::Error;
-use crate::formats::{DetectionFrame, DetectionReader, ImageSize, PoseFrame, PosePerson};
+use crate::formats::{DetectionFrame, DetectionReader, ImageSize};
 use crate::source::{self, Frame};
-use crate::track::{Tracker, TrackerStats};
+use crate::stage::Stage;
+use crate::track::TrackerStats;
 use std::io::{BufRead, Write};
 
 /// What a run did, for the log.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 pub struct FitSummary {
     pub frames: u64,
     pub tracks: u32,
     pub max_count: usize,
     pub stats: TrackerStats,
-}
-
-/// The poses frame of the tracker's current state.
-pub fn pose_frame(tracker: &Tracker, frame: u64, t: f64) -> PoseFrame {
-    let persons: Vec<PosePerson> = tracker
-        .confirmed()
-        .map(|tr| PosePerson {
-            id: tr.life.id().unwrap_or(0),
-            score: round(tr.score, 1e3),
-            height_m: round(tr.height_m, 1e3),
-            root: crate::coco::mid_hip(&tr.sites)
-                .to_array()
-                .map(|v| round(v, 1e4)),
-            keypoints3d: tr
-                .sites
-                .iter()
-                .map(|p| p.to_array().map(|v| round(v, 1e4)))
-                .collect(),
-        })
-        .collect();
-    PoseFrame {
-        frame,
-        t,
-        count: persons.len(),
-        persons,
-    }
+    /// Why nobody was counted although detections were seen.
+    pub nobody_counted: Option<String>,
 }
 
 /// Writes one JSON object per line through a reused buffer; `what` names
@@ -81,10 +58,6 @@ impl<W: Write> JsonLines<W> {
     }
 }
 
-fn round(v: f64, scale: f64) -> f64 {
-    (v * scale).round() / scale
-}
-
 /// Reads detections from `input`, writes one poses line per frame to `out`.
 pub fn run_fit<R: BufRead, W: Write>(
     cfg: &Config,
@@ -97,19 +70,19 @@ pub fn run_fit<R: BufRead, W: Write>(
         height: cfg.camera.height,
     };
     let mut reader = DetectionReader::new(input, input_name, Some(size));
-    let mut tracker = Tracker::new(cfg);
+    let mut stage = Stage::new(cfg);
     let mut summary = FitSummary::default();
     let mut out = JsonLines::new(out, "poses");
     while let Some(frame) = reader.next_frame()? {
-        tracker.step(&frame.persons);
-        let poses = pose_frame(&tracker, frame.frame, frame.t);
+        let poses = stage.process(frame.frame, frame.t, &frame.persons);
         summary.frames += 1;
         summary.max_count = summary.max_count.max(poses.count);
-        out.write(&poses)?;
+        out.write(poses)?;
     }
     out.finish()?;
-    summary.tracks = tracker.ids_allocated();
-    summary.stats = tracker.stats;
+    summary.tracks = stage.tracker().ids_allocated();
+    summary.stats = stage.tracker().stats;
+    summary.nobody_counted = stage.nobody_counted_reason();
     Ok(summary)
 }
 

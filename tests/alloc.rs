@@ -64,12 +64,10 @@ fn frame(cam: &Camera, n: usize) -> Vec<DetPerson> {
         q[dof::L_ELBOW] = -0.5;
         let mut pose = Pose::default();
         skel.forward(&q, &mut pose);
-        let mut keypoints: Vec<[f64; 3]> = (0..17)
-            .map(|k| {
-                let uv = cam.project_raw(skel.site(&pose, k));
-                [uv.x, uv.y, 0.9]
-            })
-            .collect();
+        let mut keypoints: [[f64; 3]; 17] = std::array::from_fn(|k| {
+            let uv = cam.project_raw(skel.site(&pose, k));
+            [uv.x, uv.y, 0.9]
+        });
         if n % 17 == 5 {
             keypoints.swap(5, 6); // a partial left/right confusion
         }
@@ -87,8 +85,8 @@ fn tracker_step_does_not_allocate_after_warm_up() {
     let cam = Camera::from_config(&cfg.camera);
     let frames: Vec<Vec<DetPerson>> = (0..120).map(|n| frame(&cam, n)).collect();
     let mut tracker = Tracker::new(&cfg);
-    for f in &frames[..10] {
-        tracker.step(f);
+    for (n, f) in frames[..10].iter().enumerate() {
+        tracker.step(n as f64 / 30.0, f);
     }
     assert_eq!(
         tracker.confirmed().count(),
@@ -99,7 +97,7 @@ fn tracker_step_does_not_allocate_after_warm_up() {
     ARMED.store(true, Ordering::SeqCst);
     let mut counts = [0usize; 2];
     for (i, f) in frames[10..].iter().enumerate() {
-        tracker.step(f);
+        tracker.step((i + 10) as f64 / 30.0, f);
         counts[usize::from(i >= 50)] =
             counts[usize::from(i >= 50)].max(tracker.confirmed().count());
     }

@@ -4,7 +4,6 @@
 //! of the original frame (interfaces.md's detections format).
 
 use super::letterbox::Mapping;
-use crate::coco::NUM_KEYPOINTS;
 use crate::formats::DetPerson;
 
 /// Values per candidate person.
@@ -27,26 +26,24 @@ pub fn decode(
         if score.is_nan() || score < min_score {
             continue;
         }
-        let keypoints = (0..NUM_KEYPOINTS)
-            .map(|k| {
-                let (y, x, c) = (
-                    cand[3 * k] as f64,
-                    cand[3 * k + 1] as f64,
-                    cand[3 * k + 2] as f64,
-                );
-                let (u, v) = map.to_frame(x * s, y * s);
-                let c = if c.is_finite() {
-                    c.clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                if u.is_finite() && v.is_finite() {
-                    [round2(u), round2(v), round3(c)]
-                } else {
-                    [0.0, 0.0, 0.0]
-                }
-            })
-            .collect();
+        let keypoints = std::array::from_fn(|k| {
+            let (y, x, c) = (
+                cand[3 * k] as f64,
+                cand[3 * k + 1] as f64,
+                cand[3 * k + 2] as f64,
+            );
+            let (u, v) = map.to_frame(x * s, y * s);
+            let c = if c.is_finite() {
+                c.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            if u.is_finite() && v.is_finite() {
+                [round2(u), round2(v), round3(c)]
+            } else {
+                [0.0, 0.0, 0.0]
+            }
+        });
         out.push(DetPerson {
             score: round3(score),
             keypoints,

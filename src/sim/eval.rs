@@ -322,13 +322,15 @@ mod tests {
             let persons: Vec<PosePerson> = (tf.persons.iter())
                 .filter_map(|t| {
                     let (id, score, height_m, root) = (t.gt_id, 0.9, t.height_m, t.root);
-                    let keypoints3d = t.keypoints3d.clone();
+                    let keypoints3d = t.keypoints3d.as_slice().try_into().unwrap();
                     let mut p = PosePerson {
                         id,
                         score,
                         height_m,
                         root,
                         keypoints3d,
+                        keypoints_conf: [0.9; 17],
+                        t_first_seen: 0.0,
                     };
                     edit(i, &mut p).then_some(p)
                 })

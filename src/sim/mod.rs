@@ -349,7 +349,9 @@ mod tests {
                 score: 0.9,
                 height_m: p.height_m,
                 root: p.root,
-                keypoints3d: p.keypoints3d.clone(),
+                keypoints3d: p.keypoints3d.as_slice().try_into().unwrap(),
+                keypoints_conf: [0.9; 17],
+                t_first_seen: 0.0,
             }))
             .collect();
             PoseFrame {

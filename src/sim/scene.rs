@@ -274,7 +274,7 @@ fn detect(
     let score = rng.random_range(0.6..0.95) * frac * partial;
     DetPerson {
         score,
-        keypoints: kp,
+        keypoints: kp.try_into().expect("17 keypoints"),
     }
 }
 
@@ -307,7 +307,9 @@ fn ghost(rng: &mut SmallRng, cam: &Camera, template: &[DVec2; K]) -> DetPerson {
                 [0.0; 3]
             }
         })
-        .collect();
+        .collect::<Vec<_>>()
+        .try_into()
+        .expect("17 keypoints");
     DetPerson {
         score: rng.random_range(0.05..0.35),
         keypoints,

@@ -11,8 +11,11 @@
 //!   detection counting as hit 1, once one of them scored above `birth_score`
 //!   (alpha); it gets its id and emits `Entered` then. A
 //!   Candidate that misses once is deleted silently (it was never reported).
-//! * A Confirmed track is deleted after `death_frames` consecutive misses and
-//!   emits `Left`; a hit resets the miss count.
+//! * A Confirmed track is deleted once it has been missed for `death_s`
+//!   seconds of stream time (the misses' frame intervals added up), or, when
+//!   `death_frames` is set instead, after that many consecutive misses, and
+//!   emits `Left`; a hit resets both. Seconds keep the rule the same at any
+//!   frame rate and when the daemon drops frames; frames are the legacy rule.
 //! * `force_delete` deletes at once (e.g. the track left the image).
 //! * Deleted is terminal: further calls are no-ops returning no event.
 //!
@@ -47,8 +50,11 @@ pub enum Event {
 pub struct LifecycleParams {
     /// Consecutive hits needed to confirm a candidate (0 behaves as 1).
     pub birth_frames: u32,
-    /// Consecutive misses that delete a confirmed track (0 behaves as 1).
-    pub death_frames: u32,
+    /// Seconds of consecutive misses that delete a confirmed track.
+    pub death_s: f64,
+    /// If set, consecutive missed frames that delete a confirmed track
+    /// instead of `death_s` (0 behaves as 1).
+    pub death_frames: Option<u32>,
     /// A matched detection scoring below this counts as a miss.
     pub keep_score: f64,
     /// A candidate is confirmed only once one of its detections scored above
@@ -60,6 +66,7 @@ impl From<&TrackingConfig> for LifecycleParams {
     fn from(t: &TrackingConfig) -> Self {
         LifecycleParams {
             birth_frames: t.birth_frames,
+            death_s: t.death_s,
             death_frames: t.death_frames,
             keep_score: t.keep_score,
             birth_score: t.birth_score,
@@ -109,6 +116,8 @@ pub struct Lifecycle {
     frames: u32,
     /// Best detection score seen while a candidate.
     peak: f64,
+    /// Stream seconds since the last hit of a confirmed track.
+    missed_s: f64,
 }
 
 impl Lifecycle {
@@ -121,6 +130,7 @@ impl Lifecycle {
             phase: Phase::Candidate { hits: 0 },
             frames: 0,
             peak: f64::NEG_INFINITY,
+            missed_s: 0.0,
         }
     }
 
@@ -131,7 +141,7 @@ impl Lifecycle {
         ids: &mut IdAllocator,
     ) -> (Lifecycle, Option<Event>) {
         let mut lc = Lifecycle::new_candidate();
-        let ev = lc.on_hit(score, p, ids);
+        let ev = lc.on_hit(score, 0.0, p, ids);
         (lc, ev)
     }
 
@@ -170,14 +180,16 @@ impl Lifecycle {
     /// score below `keep_score` (or NaN) is handled exactly as [`Lifecycle::on_miss`].
     /// Returns `Entered` on confirmation, `Left` if the low score deleted a
     /// confirmed track.
+    /// `dt` is the stream time since the previous frame, seconds.
     pub fn on_hit(
         &mut self,
         score: f64,
+        dt: f64,
         p: &LifecycleParams,
         ids: &mut IdAllocator,
     ) -> Option<Event> {
         if score.is_nan() || score < p.keep_score {
-            return self.on_miss(p);
+            return self.on_miss(dt, p);
         }
         if self.is_deleted() {
             return None;
@@ -199,15 +211,16 @@ impl Lifecycle {
             }
             Phase::Confirmed { id, .. } => {
                 self.phase = Phase::Confirmed { id, misses: 0 };
+                self.missed_s = 0.0;
                 None
             }
         }
     }
 
-    /// This frame the track got no matched detection. Deletes a candidate
-    /// silently; returns `Left` when a confirmed track reaches `death_frames`
-    /// consecutive misses.
-    pub fn on_miss(&mut self, p: &LifecycleParams) -> Option<Event> {
+    /// This frame (`dt` seconds after the previous one) the track got no
+    /// matched detection. Deletes a candidate silently; returns `Left` when a
+    /// confirmed track has been missed for `death_s` (or `death_frames`).
+    pub fn on_miss(&mut self, dt: f64, p: &LifecycleParams) -> Option<Event> {
         if self.is_deleted() {
             return None;
         }
@@ -220,7 +233,13 @@ impl Lifecycle {
             }
             Phase::Confirmed { id, misses } => {
                 let misses = misses.saturating_add(1);
-                if misses >= p.death_frames.max(1) {
+                self.missed_s += dt;
+                let dead = match p.death_frames {
+                    Some(n) => misses >= n.max(1),
+                    // A hair of slack: 8 frames at 30 fps are 0.2666.. s.
+                    None => self.missed_s >= p.death_s - 1e-9,
+                };
+                if dead {
                     self.phase = Phase::Deleted;
                     Some(Event::Left { id })
                 } else {
@@ -247,10 +266,13 @@ impl Lifecycle {
 mod tests {
     use super::*;
 
+    const DT: f64 = 1.0 / 30.0;
+
     fn params(birth: u32, death: u32) -> LifecycleParams {
         LifecycleParams {
             birth_frames: birth,
-            death_frames: death,
+            death_s: 0.0,
+            death_frames: Some(death),
             keep_score: 0.3,
             birth_score: 0.25,
         }
@@ -265,12 +287,19 @@ mod tests {
         let mut ids = IdAllocator::new();
         let mut lc = Lifecycle::new_candidate();
         for _ in 0..5 {
-            assert_eq!(lc.on_hit(0.4, &p, &mut ids), None, "tracked, not confirmed");
+            assert_eq!(
+                lc.on_hit(0.4, DT, &p, &mut ids),
+                None,
+                "tracked, not confirmed"
+            );
             assert!(lc.is_candidate());
         }
-        assert_eq!(lc.on_hit(0.6, &p, &mut ids), Some(Event::Entered { id: 1 }));
+        assert_eq!(
+            lc.on_hit(0.6, DT, &p, &mut ids),
+            Some(Event::Entered { id: 1 })
+        );
         // Once confirmed, hits above keep_score keep it alive whatever alpha is.
-        assert_eq!(lc.on_hit(0.35, &p, &mut ids), None);
+        assert_eq!(lc.on_hit(0.35, DT, &p, &mut ids), None);
         assert!(lc.is_confirmed());
     }
 
@@ -291,12 +320,15 @@ mod tests {
             let mut lc = Lifecycle::new_candidate();
             assert_eq!(lc.phase(), Phase::Candidate { hits: 0 });
             for k in 1..n {
-                assert_eq!(lc.on_hit(0.8, &p, &mut ids), None);
+                assert_eq!(lc.on_hit(0.8, DT, &p, &mut ids), None);
                 assert_eq!(lc.phase(), Phase::Candidate { hits: k });
                 assert_eq!(lc.id(), None);
                 assert!(lc.is_candidate() && !lc.is_confirmed());
             }
-            assert_eq!(lc.on_hit(0.3, &p, &mut ids), Some(Event::Entered { id: 1 }));
+            assert_eq!(
+                lc.on_hit(0.3, DT, &p, &mut ids),
+                Some(Event::Entered { id: 1 })
+            );
             assert_eq!(lc.phase(), Phase::Confirmed { id: 1, misses: 0 });
             assert_eq!(lc.id(), Some(1));
             assert_eq!(lc.frames_since_birth(), n);
@@ -320,8 +352,8 @@ mod tests {
         let mut ids = IdAllocator::new();
         let (mut lc, ev) = Lifecycle::spawn(0.9, &p, &mut ids);
         assert_eq!(ev, None);
-        assert_eq!(lc.on_hit(0.9, &p, &mut ids), None);
-        assert_eq!(lc.on_miss(&p), None);
+        assert_eq!(lc.on_hit(0.9, DT, &p, &mut ids), None);
+        assert_eq!(lc.on_miss(DT, &p), None);
         assert!(lc.is_deleted());
         assert_eq!(ids.allocated(), 0);
         assert_eq!(lc.frames_since_birth(), 3);
@@ -332,19 +364,19 @@ mod tests {
         let p = params(2, 2);
         let mut ids = IdAllocator::new();
         let (mut cand, _) = Lifecycle::spawn(0.9, &p, &mut ids);
-        assert_eq!(cand.on_hit(0.29, &p, &mut ids), None);
+        assert_eq!(cand.on_hit(0.29, DT, &p, &mut ids), None);
         assert!(cand.is_deleted());
         let (mut cand, _) = Lifecycle::spawn(0.9, &p, &mut ids);
-        assert_eq!(cand.on_hit(f64::NAN, &p, &mut ids), None);
+        assert_eq!(cand.on_hit(f64::NAN, DT, &p, &mut ids), None);
         assert!(cand.is_deleted());
         // A low-score birth detection kills the candidate at once.
         let (cand, ev) = Lifecycle::spawn(0.1, &p, &mut ids);
         assert_eq!((cand.is_deleted(), ev), (true, None));
 
         let (mut lc, id) = confirmed(&mut ids);
-        assert_eq!(lc.on_hit(0.1, &p, &mut ids), None);
+        assert_eq!(lc.on_hit(0.1, DT, &p, &mut ids), None);
         assert_eq!(lc.phase(), Phase::Confirmed { id, misses: 1 });
-        assert_eq!(lc.on_hit(0.1, &p, &mut ids), Some(Event::Left { id }));
+        assert_eq!(lc.on_hit(0.1, DT, &p, &mut ids), Some(Event::Left { id }));
         assert!(lc.is_deleted());
     }
 
@@ -356,16 +388,16 @@ mod tests {
             let (mut lc, id) = confirmed(&mut ids);
             // Almost dying, then a hit resets the count.
             for k in 1..m {
-                assert_eq!(lc.on_miss(&p), None);
+                assert_eq!(lc.on_miss(DT, &p), None);
                 assert_eq!(lc.phase(), Phase::Confirmed { id, misses: k });
             }
-            assert_eq!(lc.on_hit(0.5, &p, &mut ids), None);
+            assert_eq!(lc.on_hit(0.5, DT, &p, &mut ids), None);
             assert_eq!(lc.phase(), Phase::Confirmed { id, misses: 0 });
             for _ in 1..m {
-                assert_eq!(lc.on_miss(&p), None);
+                assert_eq!(lc.on_miss(DT, &p), None);
                 assert!(lc.is_confirmed());
             }
-            assert_eq!(lc.on_miss(&p), Some(Event::Left { id }));
+            assert_eq!(lc.on_miss(DT, &p), Some(Event::Left { id }));
             assert!(lc.is_deleted());
             assert_eq!(lc.id(), None);
             assert_eq!(lc.frames_since_birth(), 2 * m + 1);
@@ -380,7 +412,7 @@ mod tests {
         assert_eq!(cand.force_delete(), None);
         assert!(cand.is_deleted());
         let (mut lc, id) = confirmed(&mut ids);
-        lc.on_miss(&p);
+        lc.on_miss(DT, &p);
         assert_eq!(lc.force_delete(), Some(Event::Left { id }));
         assert!(lc.is_deleted());
         assert_eq!(lc.force_delete(), None);
@@ -391,12 +423,12 @@ mod tests {
         let p = params(1, 1);
         let mut ids = IdAllocator::new();
         let (mut lc, id) = confirmed(&mut ids);
-        assert_eq!(lc.on_miss(&p), Some(Event::Left { id }));
+        assert_eq!(lc.on_miss(DT, &p), Some(Event::Left { id }));
         let frozen = lc;
         for _ in 0..5 {
-            assert_eq!(lc.on_hit(0.9, &p, &mut ids), None);
-            assert_eq!(lc.on_hit(0.0, &p, &mut ids), None);
-            assert_eq!(lc.on_miss(&p), None);
+            assert_eq!(lc.on_hit(0.9, DT, &p, &mut ids), None);
+            assert_eq!(lc.on_hit(0.0, DT, &p, &mut ids), None);
+            assert_eq!(lc.on_miss(DT, &p), None);
             assert_eq!(lc.force_delete(), None);
         }
         assert_eq!(lc, frozen);
@@ -415,19 +447,45 @@ mod tests {
             assert_eq!(ev, None);
             if t % 3 == 0 {
                 // Dies as a candidate: consumes no id.
-                assert_eq!(lc.on_miss(&p), None);
+                assert_eq!(lc.on_miss(DT, &p), None);
                 continue;
             }
-            let Some(Event::Entered { id }) = lc.on_hit(0.9, &p, &mut ids) else {
+            let Some(Event::Entered { id }) = lc.on_hit(0.9, DT, &p, &mut ids) else {
                 panic!("expected confirmation");
             };
             assert!(id > last, "id {id} after {last}");
             last = id;
             entered += 1;
-            assert_eq!(lc.on_miss(&p), Some(Event::Left { id }));
+            assert_eq!(lc.on_miss(DT, &p), Some(Event::Left { id }));
         }
         assert_eq!(last, entered);
         assert_eq!(ids.allocated(), entered);
         assert_eq!(IdAllocator::default().allocate(), 1);
+    }
+
+    #[test]
+    fn death_in_seconds_is_the_same_at_any_frame_rate() {
+        let p = LifecycleParams {
+            death_s: 0.25,
+            death_frames: None,
+            ..params(1, 1)
+        };
+        // Frames to deletion at 30, 15 and 10 fps, and at 30 fps with every
+        // other frame dropped (intervals of 2/30 s).
+        for (dt, misses) in [(1.0 / 30.0, 8), (1.0 / 15.0, 4), (0.1, 3), (2.0 / 30.0, 4)] {
+            let mut ids = IdAllocator::new();
+            let (mut lc, id) = confirmed(&mut ids);
+            for _ in 1..misses {
+                assert_eq!(lc.on_miss(dt, &p), None, "dt {dt}");
+            }
+            assert_eq!(lc.on_miss(dt, &p), Some(Event::Left { id }), "dt {dt}");
+        }
+        // A hit resets the time missed.
+        let mut ids = IdAllocator::new();
+        let (mut lc, _) = confirmed(&mut ids);
+        assert_eq!(lc.on_miss(0.2, &p), None);
+        assert_eq!(lc.on_hit(0.9, 0.04, &p, &mut ids), None);
+        assert_eq!(lc.on_miss(0.2, &p), None);
+        assert!(lc.is_confirmed());
     }
 }

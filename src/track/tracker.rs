@@ -38,15 +38,33 @@ const MIN_SHARED: usize = 3;
 const VELOCITY_SMOOTHING: f64 = 0.6;
 /// A coasting track whose projection keeps fewer sites in the image has left.
 const MIN_SITES_IN_VIEW: usize = 5;
+/// The frame interval the motion priors were tuned at (30 fps). Velocities
+/// are per second, and the smoothing and the acceleration weight are scaled
+/// from this interval to the actual one, so dropped frames or another frame
+/// rate change the precision, not the model.
+pub const REF_DT: f64 = 1.0 / 30.0;
+/// Frame intervals are clamped to this range: a repeated timestamp still
+/// moves time on, and after a long gap the velocity is not extrapolated
+/// over more than a second.
+const DT_RANGE: (f64, f64) = (1e-3, 1.0);
+/// Exponent of the acceleration weight's scaling, (REF_DT / dt)^k: the
+/// prediction error of a constant-velocity model grows with the interval,
+/// so the prior relaxes where frames were dropped.
+const ACCEL_DT_EXPONENT: i32 = 2;
 
 /// One tracked person.
 #[derive(Debug, Clone)]
 pub struct Track {
     pub life: Lifecycle,
     pub skel: Skeleton,
-    /// Parameters now, and their smoothed per-frame velocity.
+    /// Parameters now, and their smoothed velocity per second.
     pub q: [f64; NUM_DOFS],
     vel: [f64; NUM_DOFS],
+    /// Stream time of the detection that started the track, seconds.
+    pub t_first_seen: f64,
+    /// This frame's detection confidence of each COCO-17 keypoint (0: not
+    /// seen, the point is posed by the priors alone).
+    pub conf: [f64; NUM_KEYPOINTS],
     fitted: u32,
     height: HeightEstimator,
     pub height_m: f64,
@@ -72,6 +90,10 @@ pub struct TrackerStats {
     pub swaps_fixed: u64,
     /// Persons fitted (matched or born) in the last step.
     pub fitted_last_step: usize,
+    /// Candidates started (confirmed or not).
+    pub candidates: u64,
+    /// Best detection score seen in the run.
+    pub best_score: f64,
 }
 
 pub struct Tracker {
@@ -92,6 +114,9 @@ pub struct Tracker {
     det_taken: Vec<bool>,
     events: Vec<Event>,
     ws: Workspace,
+    /// Stream time of the last step, and the interval to it.
+    last_t: Option<f64>,
+    dt: f64,
     pub stats: TrackerStats,
 }
 
@@ -106,6 +131,8 @@ impl Tracker {
             skel: skel.clone(),
             q: [0.0; NUM_DOFS],
             vel: [0.0; NUM_DOFS],
+            t_first_seen: 0.0,
+            conf: [0.0; NUM_KEYPOINTS],
             fitted: 0,
             height: HeightEstimator::new(t.height_frames as usize),
             height_m: t.default_height_m,
@@ -138,6 +165,8 @@ impl Tracker {
             det_taken: vec![false; MAX_DETECTIONS],
             events: Vec::with_capacity(2 * n + 2),
             ws: Workspace::default(),
+            last_t: None,
+            dt: REF_DT,
             stats: TrackerStats::default(),
             track_cfg: t.clone(),
             fit_cfg: cfg.fit.clone(),
@@ -166,14 +195,29 @@ impl Tracker {
         &self.events
     }
 
-    /// Processes one frame's detections (raw pixels).
-    pub fn step(&mut self, persons: &[DetPerson]) {
+    /// The tracking parameters in force.
+    pub fn tracking_config(&self) -> &TrackingConfig {
+        &self.track_cfg
+    }
+
+    /// Processes the detections (raw pixels) of the frame at stream time
+    /// `t` seconds (non-decreasing; the interval to the previous step drives
+    /// prediction, the acceleration prior and the lifecycle).
+    pub fn step(&mut self, t: f64, persons: &[DetPerson]) {
         self.events.clear();
         self.stats.frames += 1;
         self.stats.fitted_last_step = 0;
+        self.dt = match self.last_t {
+            Some(prev) if t.is_finite() => (t - prev).clamp(DT_RANGE.0, DT_RANGE.1),
+            _ => REF_DT,
+        };
+        if t.is_finite() {
+            self.last_t = Some(t);
+        }
+        let dt = self.dt;
         let nd = self.load_detections(persons);
-        for t in self.tracks.iter_mut().filter(|t| t.active) {
-            predict(&self.cam, t, &mut self.ws.pose);
+        for tr in self.tracks.iter_mut().filter(|t| t.active) {
+            predict(&self.cam, tr, dt, &mut self.ws.pose);
         }
         let nt = self.tracks.len();
         for i in 0..nt {
@@ -207,7 +251,9 @@ impl Tracker {
                     }
                     let score = self.scores[j];
                     self.update(i, &obs, score);
-                    self.tracks[i].life.on_hit(score, &self.life, &mut self.ids)
+                    self.tracks[i]
+                        .life
+                        .on_hit(score, dt, &self.life, &mut self.ids)
                 }
                 None => self.coast(i),
             };
@@ -254,6 +300,7 @@ impl Tracker {
                 };
             }
             self.scores[n] = det.score;
+            self.stats.best_score = self.stats.best_score.max(det.score);
             n += 1;
         }
         n
@@ -261,11 +308,16 @@ impl Tracker {
 
     /// Fits track `i` to its matched observation and refines its height.
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
-        let w = weights(&self.fit_cfg, self.tracks[i].pred_size * obs.raw_scale());
+        let w = weights(
+            &self.fit_cfg,
+            self.tracks[i].pred_size * obs.raw_scale(),
+            self.dt,
+        );
         let iterations = self.fit_cfg.iterations;
         self.stats.fitted_last_step += 1;
         let t = &mut self.tracks[i];
         t.score = score;
+        t.conf = obs.conf;
         refine_height(&self.cam, &self.track_cfg, t, obs);
         let mut q = t.q_pred;
         let prob = Problem {
@@ -282,7 +334,7 @@ impl Tracker {
             anneal: self.fit_cfg.anneal,
         };
         fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
-        commit(&self.cam, t, q, &self.ws.pose);
+        commit(&self.cam, t, q, &self.ws.pose, self.dt);
     }
 
     /// No detection for track `i`: it moves on at its root's velocity (a
@@ -293,11 +345,12 @@ impl Tracker {
         let mut q = t.q;
         q[dof::TX..=dof::TZ].copy_from_slice(&t.q_pred[dof::TX..=dof::TZ]);
         t.skel.forward(&q, &mut self.ws.pose);
-        commit(&self.cam, t, q, &self.ws.pose);
+        commit(&self.cam, t, q, &self.ws.pose, self.dt);
+        t.conf = [0.0; NUM_KEYPOINTS];
         if !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
             return t.life.force_delete();
         }
-        t.life.on_miss(&self.life)
+        t.life.on_miss(self.dt, &self.life)
     }
 
     /// Starts a candidate from unassigned detection `j` if it qualifies.
@@ -332,7 +385,7 @@ impl Tracker {
             obs: &obs,
             q_pred: &q0,
             use_accel: false,
-            w: weights(&self.fit_cfg, size),
+            w: weights(&self.fit_cfg, size, self.dt),
             floor: self.cam.floor.map(|f| (f, t.skel.dims.ankle_height)),
         };
         // Design: shoulder order tells facing towards or away from the
@@ -370,20 +423,25 @@ impl Tracker {
             q = best.1;
         }
         t.skel.forward(&q, &mut self.ws.pose);
-        commit(&self.cam, t, q, &self.ws.pose);
+        commit(&self.cam, t, q, &self.ws.pose, self.dt);
         t.score = score;
+        t.conf = obs.conf;
+        t.t_first_seen = self.last_t.unwrap_or(0.0);
         t.active = true;
+        self.stats.candidates += 1;
         let (life, ev) = Lifecycle::spawn(score, &self.life, &mut self.ids);
         t.life = life;
         self.events.extend(ev);
     }
 }
 
-fn weights(f: &FitConfig, size_px: f64) -> Weights {
+/// The fit's weights for a person of `size_px` raw pixels, `dt` seconds
+/// after the previous frame.
+fn weights(f: &FitConfig, size_px: f64, dt: f64) -> Weights {
     Weights {
         sigma_px: (f.sigma * size_px).max(f.sigma_min_px),
         w_limits: f.w_limits,
-        w_accel: f.w_accel,
+        w_accel: f.w_accel * (REF_DT / dt).powi(ACCEL_DT_EXPONENT),
         w_pose: f.w_pose,
         w_floor: f.w_floor,
     }
@@ -415,13 +473,15 @@ fn refine_height(cam: &Camera, cfg: &TrackingConfig, t: &mut Track, obs: &Observ
     }
 }
 
-/// Stores a fitted pose and shifts the history.
-fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
+/// Stores a fitted pose, `dt` seconds after the previous one, and updates
+/// the smoothed velocity (its time constant is the same at any frame rate).
+fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64) {
+    let keep = VELOCITY_SMOOTHING.powf(dt / REF_DT);
     for d in 0..NUM_DOFS {
         t.vel[d] = if t.fitted == 0 {
             0.0
         } else {
-            VELOCITY_SMOOTHING * t.vel[d] + (1.0 - VELOCITY_SMOOTHING) * (q[d] - t.q[d])
+            keep * t.vel[d] + (1.0 - keep) * (q[d] - t.q[d]) / dt
         };
     }
     t.q = q;
@@ -432,10 +492,11 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose) {
     t.in_view = init::in_view(cam, &t.sites);
 }
 
-/// Constant (smoothed) velocity prediction of `t` for this frame and its projection.
-fn predict(cam: &Camera, t: &mut Track, pose: &mut Pose) {
+/// Constant (smoothed) velocity prediction of `t` for this frame, `dt`
+/// seconds on, and its projection.
+fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
     for d in 0..NUM_DOFS {
-        t.q_pred[d] = t.q[d] + t.vel[d];
+        t.q_pred[d] = t.q[d] + t.vel[d] * dt;
     }
     t.skel.forward(&t.q_pred, pose);
     for k in 0..NUM_KEYPOINTS {
@@ -510,7 +571,7 @@ mod tests {
         let scene = generate(Scenario::Distorted, 1, 1.0);
         let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
         let mut tracker = Tracker::new(&cfg);
-        tracker.step(&scene.detections[0].persons);
+        tracker.step(scene.detections[0].t, &scene.detections[0].persons);
         let truth = scene.truth[0]
             .persons
             .iter()
