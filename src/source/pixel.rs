@@ -1,6 +1,17 @@
-//! Pixel-format conversion: planar 8-bit Y'CbCr (4:2:0, 4:2:2, 4:4:4, mono)
-//! to interleaved RGB8, BT.601 coefficients, limited (TV) or full range, in
-//! fixed-point integer arithmetic.
+//! Pixel-format conversion to interleaved RGB8: planar 8-bit Y'CbCr (4:2:0,
+//! 4:2:2, 4:4:4, mono; Y4M), packed YUYV 4:2:2 and semi-planar NV12 (V4L2
+//! cameras); BT.601 coefficients, limited (TV) or full range, in fixed-point
+//! integer arithmetic. One function (`put`) holds the arithmetic; the layouts
+//! differ only in where they find a pixel's Y, Cb and Cr.
+//!
+//! Design: kept scalar rather than taken from a SIMD crate, for now.
+//! Measured here (x86-64, release, the other core busy): YUYV 640x480 in
+//! 1.1-1.5 ms, 1280x720 in 3.4-3.7 ms; NV12 1.2-1.7 and 4.4-4.7 ms.
+//! `yuvutils-rs` 0.8 (BT.601 limited, balanced mode) did the same in 0.1-0.2
+//! and 0.3-0.7 ms, within 2 levels of these on natural images but up to 20
+//! levels apart on out-of-gamut synthetic input, not yet explained. Against
+//! the detector's ~24 ms a frame the scalar cost is small at VGA; on a Pi at
+//! 720p it is worth revisiting with that difference understood.
 
 /// Chroma subsampling of a planar Y'CbCr frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,27 +98,137 @@ pub fn yuv_to_rgb(
             _ => row,
         };
         for col in 0..w {
-            let y = (y_plane[row * w + col] as i32 - c.y_off) * c.y_gain;
             let (cb, cr) = if chroma == Chroma::Mono {
-                (0, 0)
+                (128, 128)
             } else {
                 let ccol = if chroma == Chroma::C444 { col } else { col / 2 };
                 let i = crow * cw + ccol;
-                (cb_plane[i] as i32 - 128, cr_plane[i] as i32 - 128)
+                (cb_plane[i], cr_plane[i])
             };
-            let r = y + c.cr_r * cr;
-            let g = y - c.cb_g * cb - c.cr_g * cr;
-            let b = y + c.cb_b * cb;
             let o = (row * w + col) * 3;
-            rgb[o] = clamp8(r);
-            rgb[o + 1] = clamp8(g);
-            rgb[o + 2] = clamp8(b);
+            put(c, y_plane[row * w + col], cb, cr, &mut rgb[o..o + 3]);
         }
     }
 }
 
+/// The one Y'CbCr -> RGB step every layout uses: writes `out[0..3]`.
+#[inline(always)]
+fn put(c: &Coeffs, y: u8, cb: u8, cr: u8, out: &mut [u8]) {
+    let y = (y as i32 - c.y_off) * c.y_gain;
+    let (cb, cr) = (cb as i32 - 128, cr as i32 - 128);
+    out[0] = clamp8(y + c.cr_r * cr);
+    out[1] = clamp8(y - c.cb_g * cb - c.cr_g * cr);
+    out[2] = clamp8(y + c.cb_b * cb);
+}
+
 fn clamp8(v: i32) -> u8 {
     ((v + 32768) >> 16).clamp(0, 255) as u8
+}
+
+/// A camera buffer too short for the frame it should hold, or rows closer
+/// together than one row of pixels.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{layout} buffer of {got} bytes with a row stride of {stride} cannot hold {w}x{h} \
+     (needs {need} bytes and a stride of at least {min_stride})"
+)]
+pub struct ShortBuffer {
+    pub layout: &'static str,
+    pub w: usize,
+    pub h: usize,
+    pub stride: usize,
+    pub min_stride: usize,
+    pub got: usize,
+    pub need: usize,
+}
+
+/// Checks that `rows` rows `stride` apart, the last `last` bytes long, fit in
+/// `data`; `min_stride` is one row of pixels.
+fn check_rows(
+    layout: &'static str,
+    data: &[u8],
+    (w, h): (usize, usize),
+    stride: usize,
+    min_stride: usize,
+    rows: usize,
+    last: usize,
+) -> Result<(), ShortBuffer> {
+    let need = rows.saturating_sub(1) * stride.max(min_stride) + last;
+    if stride < min_stride || data.len() < need {
+        return Err(ShortBuffer {
+            layout,
+            w,
+            h,
+            stride,
+            min_stride,
+            got: data.len(),
+            need,
+        });
+    }
+    Ok(())
+}
+
+/// Packed 4:2:2 YUYV (bytes Y0 Cb Y1 Cr per pixel pair, V4L2 `YUYV`), rows
+/// `stride` bytes apart (at least 4 x ceil(w/2)), to RGB8 in `rgb` (resized to
+/// w*h*3). An odd width ignores the last pair's second luma sample.
+pub fn yuyv_to_rgb(
+    data: &[u8],
+    w: usize,
+    h: usize,
+    stride: usize,
+    full_range: bool,
+    rgb: &mut Vec<u8>,
+) -> Result<(), ShortBuffer> {
+    let row_len = w.div_ceil(2) * 4;
+    check_rows("YUYV", data, (w, h), stride, row_len, h, row_len)?;
+    rgb.resize(w * h * 3, 0);
+    if w == 0 {
+        return Ok(());
+    }
+    let c = if full_range { &FULL } else { &LIMITED };
+    for (row, out) in rgb.chunks_exact_mut(w * 3).enumerate() {
+        let src = &data[row * stride..row * stride + row_len];
+        for (pair, px) in src.chunks_exact(4).zip(out.chunks_mut(6)) {
+            let (cb, cr) = (pair[1], pair[3]);
+            put(c, pair[0], cb, cr, &mut px[0..3]);
+            if px.len() == 6 {
+                put(c, pair[2], cb, cr, &mut px[3..6]);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Semi-planar 4:2:0 NV12 (V4L2 `NV12`): a Y plane of `h` rows, then
+/// ceil(h/2) rows of interleaved Cb Cr pairs, every row `stride` bytes apart
+/// (at least w rounded up to even), to RGB8 in `rgb` (resized to w*h*3).
+pub fn nv12_to_rgb(
+    data: &[u8],
+    w: usize,
+    h: usize,
+    stride: usize,
+    full_range: bool,
+    rgb: &mut Vec<u8>,
+) -> Result<(), ShortBuffer> {
+    let (cw, ch) = Chroma::C420.chroma_size(w, h);
+    check_rows("NV12", data, (w, h), stride, 2 * cw, h + ch, 2 * cw)?;
+    rgb.resize(w * h * 3, 0);
+    if w == 0 {
+        return Ok(());
+    }
+    let c = if full_range { &FULL } else { &LIMITED };
+    let (y_plane, uv_plane) = data.split_at(stride * h);
+    for (row, out) in rgb.chunks_exact_mut(w * 3).enumerate() {
+        let ys = &y_plane[row * stride..row * stride + w];
+        let uv = &uv_plane[(row / 2) * stride..(row / 2) * stride + 2 * cw];
+        for ((px, y), uv) in out.chunks_mut(6).zip(ys.chunks(2)).zip(uv.chunks_exact(2)) {
+            put(c, y[0], uv[0], uv[1], &mut px[0..3]);
+            if px.len() == 6 {
+                put(c, y[1], uv[0], uv[1], &mut px[3..6]);
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -156,5 +277,133 @@ mod tests {
         let mut mono = Vec::new();
         yuv_to_rgb(&[0, 255], 2, 1, Chroma::Mono, true, &mut mono);
         assert_eq!(mono, [0, 0, 0, 255, 255, 255]);
+    }
+
+    /// A deterministic byte pattern (a small LCG) for layout cross-checks.
+    fn pattern(n: usize, seed: u32) -> Vec<u8> {
+        let mut x = seed;
+        (0..n)
+            .map(|_| {
+                x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                (x >> 24) as u8
+            })
+            .collect()
+    }
+
+    #[test]
+    fn yuyv_known_colours_and_shared_chroma() {
+        let mut rgb = Vec::new();
+        // One row, 3 pixels (odd width): pairs (black | red), then a neutral pair
+        // whose second luma is outside the image; 4 padding bytes of stride.
+        let data = [16, 90, 235, 240, 128, 128, 99, 128, 7, 7, 7, 7];
+        yuyv_to_rgb(&data, 3, 1, 12, false, &mut rgb).unwrap();
+        assert_eq!(rgb.len(), 9);
+        // Pixel 0: Y=16 with red chroma: R clips above 0, G and B at 0.
+        assert!(rgb[0] > 100 && rgb[1] == 0 && rgb[2] == 0, "{rgb:?}");
+        // Pixel 1 shares the pair's chroma: Y=235 with red chroma is pink-white.
+        assert!(rgb[3] == 255 && rgb[4] < 200 && rgb[5] < 255, "{rgb:?}");
+        // Pixel 2: Y=128 neutral -> limited-range mid grey.
+        assert_eq!(rgb[6..9], [130, 130, 130]);
+        let white = [235, 128, 235, 128];
+        yuyv_to_rgb(&white, 2, 1, 4, false, &mut rgb).unwrap();
+        assert_eq!(rgb, [255; 6]);
+        let black = [16, 128, 16, 128, 16, 128, 16, 128];
+        yuyv_to_rgb(&black, 2, 2, 4, false, &mut rgb).unwrap();
+        assert_eq!(rgb, [0; 12]);
+        let red = [81, 90, 81, 240];
+        yuyv_to_rgb(&red, 2, 1, 4, false, &mut rgb).unwrap();
+        assert!(rgb[0] >= 253 && rgb[1] <= 2 && rgb[2] <= 2, "{rgb:?}");
+        assert_eq!(rgb[0..3], rgb[3..6]);
+    }
+
+    #[test]
+    fn packed_layouts_match_the_planar_conversion() {
+        // YUYV against planar 4:2:2 and NV12 against planar 4:2:0 on the same
+        // samples, odd sizes and padded strides: the same arithmetic must give
+        // the same bytes.
+        let (w, h) = (7, 5);
+        let (cw, ch) = (4, 3);
+        let y = pattern(w * h, 1);
+        let cb = pattern(cw * h, 2);
+        let cr = pattern(cw * h, 3);
+        let stride = cw * 4 + 3;
+        let mut packed = vec![0u8; stride * h];
+        for row in 0..h {
+            for pair in 0..cw {
+                let o = row * stride + pair * 4;
+                packed[o] = y[row * w + 2 * pair];
+                packed[o + 1] = cb[row * cw + pair];
+                packed[o + 2] = if 2 * pair + 1 < w {
+                    y[row * w + 2 * pair + 1]
+                } else {
+                    0
+                };
+                packed[o + 3] = cr[row * cw + pair];
+            }
+        }
+        let planar = [&y[..], &cb[..], &cr[..]].concat();
+        for full in [false, true] {
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            yuv_to_rgb(&planar, w, h, Chroma::C422, full, &mut a);
+            yuyv_to_rgb(&packed, w, h, stride, full, &mut b).unwrap();
+            assert_eq!(a, b, "YUYV full={full}");
+        }
+        let (cb, cr) = (&cb[..cw * ch], &cr[..cw * ch]);
+        let stride = w + 5;
+        let mut nv12 = vec![0u8; stride * (h + ch)];
+        for row in 0..h {
+            nv12[row * stride..row * stride + w].copy_from_slice(&y[row * w..(row + 1) * w]);
+        }
+        for row in 0..ch {
+            for col in 0..cw {
+                let o = (h + row) * stride + 2 * col;
+                nv12[o] = cb[row * cw + col];
+                nv12[o + 1] = cr[row * cw + col];
+            }
+        }
+        let planar = [&y[..], cb, cr].concat();
+        for full in [false, true] {
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            yuv_to_rgb(&planar, w, h, Chroma::C420, full, &mut a);
+            nv12_to_rgb(&nv12, w, h, stride, full, &mut b).unwrap();
+            assert_eq!(a, b, "NV12 full={full}");
+        }
+    }
+
+    #[test]
+    fn nv12_chroma_covers_its_2x2_block() {
+        // 3x3: Y plane then 2 rows of 2 CbCr pairs (stride 4); only the
+        // top-left block is red.
+        let mut data = vec![81u8; 4 * 3];
+        data.extend_from_slice(&[90, 240, 128, 128, 128, 128, 128, 128]);
+        let mut rgb = Vec::new();
+        nv12_to_rgb(&data, 3, 3, 4, false, &mut rgb).unwrap();
+        let px = |x: usize, y: usize| rgb[(y * 3 + x) * 3..(y * 3 + x) * 3 + 3].to_vec();
+        for (x, y) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            assert!(
+                px(x, y)[0] >= 253 && px(x, y)[1] <= 2,
+                "({x},{y}) {:?}",
+                px(x, y)
+            );
+        }
+        for (x, y) in [(2, 0), (2, 1), (0, 2), (1, 2), (2, 2)] {
+            assert_eq!(px(x, y), [76, 76, 76], "({x},{y})");
+        }
+    }
+
+    #[test]
+    fn short_buffers_and_narrow_strides_are_errors_not_panics() {
+        let mut rgb = vec![1, 2, 3];
+        let e = yuyv_to_rgb(&[0; 15], 4, 2, 8, false, &mut rgb).unwrap_err();
+        assert_eq!((e.need, e.got), (16, 15));
+        assert!(e.to_string().contains("YUYV buffer of 15 bytes"), "{e}");
+        let e = yuyv_to_rgb(&[0; 64], 4, 2, 6, false, &mut rgb).unwrap_err();
+        assert_eq!(e.min_stride, 8);
+        // 4x2 NV12 with stride 4: 8 bytes of Y and one 4-byte row of CbCr.
+        assert!(nv12_to_rgb(&[0; 12], 4, 2, 4, false, &mut rgb).is_ok());
+        let e = nv12_to_rgb(&[0; 11], 4, 2, 4, false, &mut rgb).unwrap_err();
+        assert!(e.to_string().starts_with("NV12 buffer of 11 bytes"), "{e}");
+        assert!(nv12_to_rgb(&[], 0, 0, 0, false, &mut rgb).is_ok());
+        assert!(rgb.is_empty());
     }
 }
