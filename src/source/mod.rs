@@ -1,10 +1,12 @@
 //! Frames in: the sources named by a URI (interfaces.md): `y4m:PATH` or
 //! `y4m:-` (a YUV4MPEG2 stream), `images:DIR` (the JPEG and PNG files of a
-//! folder in name order). `v4l2:` is the live camera path (not in this build).
+//! folder in name order), `v4l2:/dev/videoN` (a camera, `v4l2::open`, which
+//! needs the camera size and format from the config).
 //! Every source fills a caller-owned RGB frame, so buffers are reused.
 
 pub mod images;
 pub mod pixel;
+pub mod v4l2;
 pub mod y4m;
 
 use std::path::Path;
@@ -71,7 +73,7 @@ pub fn open(uri: &str, fps: f64) -> Result<Box<dyn FrameSource>, SourceError> {
             uri,
         )?)),
         Some(("v4l2", _)) => Err(unsupported(
-            "the live V4L2 camera source is not part of this build yet; use y4m: or images:".into(),
+            "a V4L2 camera needs the [camera] size and [source] format of a config: it is opened by the daemon (source::v4l2::open), not here; use y4m: or images:".into(),
         )),
         _ => Err(unsupported(
             "not a source: use y4m:PATH, y4m:- (stdin), images:DIR or v4l2:/dev/videoN".into(),
