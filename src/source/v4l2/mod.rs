@@ -242,6 +242,9 @@ fn lost_message(e: &io::Error, timeout: Duration) -> String {
             "the device is gone (unplugged?)".into()
         }
         Some(libc::EIO) => "I/O error on the device (a USB reset or a failing cable?)".into(),
+        Some(libc::ENOSPC) => {
+            "not enough USB bandwidth to stream (another camera on the same bus? MJPEG or a smaller size needs less)".into()
+        }
         _ => format!("streaming failed: {e}"),
     }
 }
@@ -510,6 +513,8 @@ mod tests {
         assert_eq!(lost_message(&gone, t), "the device is gone (unplugged?)");
         let eio = io::Error::from_raw_os_error(libc::EIO);
         assert!(lost_message(&eio, t).starts_with("I/O error on the device"));
+        let bandwidth = io::Error::from_raw_os_error(libc::ENOSPC);
+        assert!(lost_message(&bandwidth, t).starts_with("not enough USB bandwidth"));
         let other = io::Error::from_raw_os_error(libc::EINVAL);
         assert!(lost_message(&other, t).starts_with("streaming failed: Invalid argument"));
         let e = SourceError::Lost {
