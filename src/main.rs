@@ -26,6 +26,17 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The daemon: source -> detector -> tracker/fitter -> sinks, until
+    /// SIGTERM/SIGINT (SIGHUP re-reads the config).
+    Run {
+        #[arg(long)]
+        config: PathBuf,
+    },
+    /// Lists V4L2 cameras (or one), their formats, sizes and frame rates.
+    Probe {
+        /// A device (/dev/video0 or a /dev/v4l/by-id link); all when absent.
+        device: Option<String>,
+    },
     /// Offline tracking and 3D fitting of a detections JSONL stream.
     Fit {
         #[arg(long)]
@@ -93,7 +104,9 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    init_tracing(cli.verbose);
+    // The daemon logs its stats and events at info by default (journald).
+    let base = u8::from(matches!(cli.command, Command::Run { .. }));
+    init_tracing(cli.verbose.saturating_add(base));
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -121,6 +134,23 @@ fn init_tracing(verbose: u8) {
 
 fn run(cmd: Command) -> Result<(), Error> {
     match cmd {
+        Command::Run { config } => {
+            let cfg = Config::load_for_run(&config)?;
+            let signals = mocapd::pipeline::Signals::default();
+            for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+                // A second signal while draining exits at once (code 1).
+                signal_hook::flag::register_conditional_shutdown(sig, 1, signals.term.clone())
+                    .and_then(|_| signal_hook::flag::register(sig, signals.term.clone()))
+                    .map_err(|e| Error::io("installing the signal handlers", e))?;
+            }
+            signal_hook::flag::register(signal_hook::consts::SIGHUP, signals.hup.clone())
+                .map_err(|e| Error::io("installing the signal handlers", e))?;
+            mocapd::pipeline::run(&config, cfg, &signals)
+        }
+        Command::Probe { device } => {
+            print!("{}", mocapd::source::v4l2::probe(device.as_deref())?);
+            Ok(())
+        }
         Command::Fit {
             config,
             detections,

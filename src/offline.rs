@@ -51,6 +51,12 @@ impl<W: Write> JsonLines<W> {
             .map_err(|e| Error::io(format!("writing {}", self.what), e))
     }
 
+    pub fn flush(&mut self) -> Result<(), Error> {
+        self.out
+            .flush()
+            .map_err(|e| Error::io(format!("writing {}", self.what), e))
+    }
+
     pub fn finish(mut self) -> Result<(), Error> {
         self.out
             .flush()

@@ -49,6 +49,10 @@ impl Stage {
         self.tracker.events()
     }
 
+    pub fn tracker_mut(&mut self) -> &mut Tracker {
+        &mut self.tracker
+    }
+
     pub fn tracker(&self) -> &Tracker {
         &self.tracker
     }

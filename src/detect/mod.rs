@@ -7,3 +7,19 @@ pub mod manifest;
 pub mod session;
 
 pub use session::{DetectError, Detector, Timing};
+
+use crate::formats::DetPerson;
+use crate::source::Frame;
+
+/// What the daemon's worker needs of a detector: the real one, or a
+/// scripted one in tests of the pipeline.
+pub trait PersonDetector: Send {
+    /// Appends the persons found in `frame` to `out`, in frame pixels.
+    fn detect(&mut self, frame: &Frame, out: &mut Vec<DetPerson>) -> Result<Timing, DetectError>;
+}
+
+impl PersonDetector for Detector {
+    fn detect(&mut self, frame: &Frame, out: &mut Vec<DetPerson>) -> Result<Timing, DetectError> {
+        Detector::detect(self, frame, out)
+    }
+}

@@ -92,6 +92,14 @@ impl IdAllocator {
         IdAllocator { next: 1 }
     }
 
+    /// Continues a run whose ids up to `allocated` were handed out (the
+    /// daemon rebuilding its pipeline on SIGHUP), so none is reused.
+    pub fn continuing(allocated: u32) -> Self {
+        IdAllocator {
+            next: allocated.saturating_add(1),
+        }
+    }
+
     /// A fresh id, strictly greater than every previous one.
     ///
     /// # Panics

@@ -185,6 +185,12 @@ impl Tracker {
             .filter(|t| t.active && t.life.is_confirmed() && t.in_view)
     }
 
+    /// Continue the ids of an earlier tracker of the same run: the next
+    /// confirmed person gets `allocated + 1`.
+    pub fn continue_ids(&mut self, allocated: u32) {
+        self.ids = IdAllocator::continuing(allocated.max(self.ids.allocated()));
+    }
+
     /// How many ids were handed out so far.
     pub fn ids_allocated(&self) -> u32 {
         self.ids.allocated()

@@ -1,10 +1,15 @@
 //! The TOML configuration: serde structs with defaults, and `validate()` which
-//! reports every problem with its key path (interfaces.md, "Config").
+//! reports every problem with its key path (interfaces.md, "Config"). The
+//! engine's tables (`[camera]`, `[tracking]`, `[fit]`, `[detector]`) are
+//! here; the daemon's (`[source]`, `[pipeline]`, `[sinks.*]`) in `daemon`.
 //!
 //! Design: parsing (serde, unknown keys rejected) and validation (ranges and
 //! cross-field rules) are separate so `check-config` can list every problem at
 //! once instead of stopping at the first.
 
+pub mod daemon;
+
+pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -32,6 +37,12 @@ pub struct Config {
     pub fit: FitConfig,
     #[serde(default)]
     pub detector: DetectorConfig,
+    /// The daemon's frames in (`mocapd run` needs it; others ignore it).
+    pub source: Option<SourceConfig>,
+    #[serde(default)]
+    pub pipeline: PipelineConfig,
+    #[serde(default)]
+    pub sinks: SinksConfig,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -221,9 +232,20 @@ impl Config {
             detector: DetectorConfig,
             tracking: Option<toml::Value>,
             fit: Option<toml::Value>,
+            source: Option<toml::Value>,
+            pipeline: Option<toml::Value>,
+            sinks: Option<toml::Value>,
         }
         let partial: DetectOnly = parse(text, path)?;
-        if partial.camera.is_some() || partial.tracking.is_some() || partial.fit.is_some() {
+        let others = [
+            &partial.camera,
+            &partial.tracking,
+            &partial.fit,
+            &partial.source,
+            &partial.pipeline,
+            &partial.sinks,
+        ];
+        if others.iter().any(|v| v.is_some()) {
             return Ok(Config::from_toml(text, path)?.detector);
         }
         let mut problems = Vec::new();
@@ -360,6 +382,11 @@ impl Config {
         }
 
         self.detector.validate_into(&mut p);
+        if let Some(s) = &self.source {
+            s.validate_into(&mut p);
+        }
+        self.pipeline.validate_into(&mut p);
+        self.sinks.validate_into(&mut p);
 
         let f = &self.fit;
         range_u(&mut p, "fit.iterations", f.iterations, 1, MAX_ITERATIONS);
@@ -425,6 +452,32 @@ impl DetectorConfig {
     }
 }
 
+impl Config {
+    /// What `mocapd run` needs beyond a valid config: a source and a sink.
+    pub fn run_problems(&self) -> Vec<String> {
+        let mut p = Vec::new();
+        if self.source.is_none() {
+            p.push(format!(
+                "[source] is missing: mocapd run needs source.uri ({})",
+                daemon::SOURCE_SCHEMES
+            ));
+        }
+        if self.sinks.count() == 0 {
+            p.push(
+                "no sink: mocapd run needs at least one, e.g. [sinks.jsonl] path = \"-\"".into(),
+            );
+        }
+        p
+    }
+
+    /// Loads a config for `mocapd run`: valid, with a source and a sink.
+    pub fn load_for_run(path: &Path) -> Result<Config, ConfigError> {
+        let cfg = Config::load(path)?;
+        let problems = cfg.run_problems();
+        checked(cfg, problems, &path.display().to_string())
+    }
+}
+
 fn unit(p: &mut Vec<String>, key: &str, v: f64) {
     if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
         p.push(format!("{key} = {v} must be in [0, 1]"));
@@ -434,6 +487,12 @@ fn unit(p: &mut Vec<String>, key: &str, v: f64) {
 fn positive(p: &mut Vec<String>, key: &str, v: f64) {
     if !(v.is_finite() && v > 0.0) {
         p.push(format!("{key} = {v} must be a finite number > 0"));
+    }
+}
+
+fn range_f(p: &mut Vec<String>, key: &str, v: f64, lo: f64, hi: f64) {
+    if !(v.is_finite() && (lo..=hi).contains(&v)) {
+        p.push(format!("{key} = {v} must be in [{lo}, {hi}]"));
     }
 }
 

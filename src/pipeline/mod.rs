@@ -1,0 +1,405 @@
+//! The daemon (`mocapd run`): a capture thread feeding the latest-frame
+//! slot, a worker running detect -> track -> fit, and one thread per sink
+//! behind its own bounded drop-oldest queue; periodic stats; and the
+//! daemon loop that stops on SIGTERM/SIGINT (draining the sinks) and
+//! rebuilds the pipeline on SIGHUP with the re-read config, keeping the
+//! running one when the new config is bad.
+//!
+//! Design: `run` takes its signals as flags (mini-redis style), so tests
+//! and the binary drive it the same way. Threads: capture (may block in a
+//! read of stdin, so it is never waited for past the stop deadline),
+//! worker, sinks.
+
+pub mod capture;
+pub mod queue;
+pub mod slot;
+pub mod stats;
+pub mod worker;
+
+use crate::config::{Config, Pace};
+use crate::detect::{Detector, PersonDetector};
+use crate::error::Error;
+use crate::sink::{jsonl::JsonlSink, Kind, Output, Sink, SinkError};
+use crate::source::{self, v4l2, FrameSource, SourceError};
+use crate::stage::Stage;
+use capture::{Capture, Opener};
+use queue::DropQueue;
+use slot::{Captured, Policy, Slot, Take};
+use stats::Stats;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use worker::Worker;
+
+/// How long `stop` waits for the threads before leaving them behind.
+pub const STOP_DEADLINE: Duration = Duration::from_millis(1500);
+
+/// What a pipeline is built from; tests inject scripted parts.
+pub struct Parts {
+    pub source: Box<dyn FrameSource>,
+    pub reopen: Opener,
+    pub live: bool,
+    pub detector: Box<dyn PersonDetector>,
+    pub sinks: Vec<Box<dyn Sink>>,
+}
+
+/// Where a rebuilt pipeline continues: frame numbers, stream time and
+/// track ids keep rising across a SIGHUP.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Carry {
+    pub next_index: u64,
+    pub t_base: f64,
+    pub ids_allocated: u32,
+}
+
+/// Opens the configured source.
+pub fn open_source(cfg: &Config) -> Result<(Box<dyn FrameSource>, bool), SourceError> {
+    let s = cfg.source.as_ref().expect("run configs have a [source]");
+    if let Some(dev) = s.uri.strip_prefix("v4l2:") {
+        let opts = v4l2::V4l2Options {
+            device: dev.to_string(),
+            format: s.format,
+            width: cfg.camera.width,
+            height: cfg.camera.height,
+            fps: s.fps,
+            buffers: s.buffers,
+        };
+        let src = v4l2::open(&s.uri, &opts)?;
+        if !src.mode().exact_size {
+            return Err(SourceError::Unsupported {
+                uri: s.uri.clone(),
+                message: format!(
+                    "the camera does not offer {}x{} ([camera] width x height); `mocapd probe` lists its sizes",
+                    cfg.camera.width, cfg.camera.height
+                ),
+            });
+        }
+        return Ok((Box::new(src), true));
+    }
+    Ok((source::open(&s.uri, s.fps)?, false))
+}
+
+/// Opens the source, the detector and the sinks of `cfg`.
+pub fn build(cfg: &Config, append: bool) -> Result<Parts, Error> {
+    let (source, live) = open_source(cfg)?;
+    let c = cfg.clone();
+    let reopen: Opener = Box::new(move || open_source(&c).map(|(s, _)| s));
+    let detector = Box::new(Detector::new(&cfg.detector)?);
+    let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
+    if let Some(j) = &cfg.sinks.jsonl {
+        sinks.push(Box::new(JsonlSink::open(j, append)?));
+    }
+    Ok(Parts {
+        source,
+        reopen,
+        live,
+        detector,
+        sinks,
+    })
+}
+
+pub struct Pipeline {
+    stop: Arc<AtomicBool>,
+    slot: Arc<Slot>,
+    stats: Arc<Stats>,
+    fatal: Arc<Mutex<Option<SinkError>>>,
+    capture: JoinHandle<Result<(), SourceError>>,
+    worker: JoinHandle<Result<WorkerEnd, Error>>,
+    sinks: Vec<JoinHandle<()>>,
+}
+
+/// What the worker leaves for a rebuilt pipeline.
+#[derive(Debug, Clone, Copy, Default)]
+struct WorkerEnd {
+    last_index: Option<u64>,
+    last_t: f64,
+    ids: u32,
+}
+
+/// How a pipeline ended.
+#[derive(Debug)]
+pub struct Ended {
+    pub carry: Carry,
+    pub stats: stats::Snapshot,
+    pub result: Result<(), Error>,
+}
+
+impl Pipeline {
+    pub fn start(cfg: &Config, parts: Parts, carry: Carry) -> Pipeline {
+        let names: Vec<&str> = parts.sinks.iter().map(|s| s.name()).collect();
+        let stats = Arc::new(Stats::new(&names));
+        let stop = Arc::new(AtomicBool::new(false));
+        let src_cfg = cfg.source.clone().unwrap_or_default();
+        let policy = if src_cfg.pace == Pace::Fast && !parts.live {
+            Policy::Wait
+        } else {
+            Policy::Overwrite
+        };
+        let slot = Arc::new(Slot::new(policy));
+        let fatal = Arc::new(Mutex::new(None));
+        let max_persons = cfg.tracking.max_persons;
+        let queues: Vec<Arc<DropQueue<Output>>> = (0..parts.sinks.len())
+            .map(|_| {
+                Arc::new(DropQueue::new(cfg.pipeline.sink_queue, || {
+                    Output::with_capacity(max_persons)
+                }))
+            })
+            .collect();
+        let sinks = (parts.sinks.into_iter().zip(&queues).enumerate())
+            .map(|(i, (sink, q))| {
+                let (q, stats, fatal) = (q.clone(), stats.clone(), fatal.clone());
+                std::thread::Builder::new()
+                    .name(format!("sink-{}", sink.name()))
+                    .spawn(move || sink_loop(sink, &q, &stats, i, &fatal))
+                    .expect("spawning a sink thread")
+            })
+            .collect();
+        let cap = Capture {
+            source: parts.source,
+            reopen: parts.reopen,
+            cfg: src_cfg,
+            live: parts.live,
+            slot: slot.clone(),
+            stats: stats.clone(),
+            stop: stop.clone(),
+            index_base: carry.next_index,
+            t_base: carry.t_base,
+        };
+        let capture = std::thread::Builder::new()
+            .name("capture".into())
+            .spawn(move || cap.run())
+            .expect("spawning the capture thread");
+        let mut stage = Stage::new(cfg);
+        stage.tracker_mut().continue_ids(carry.ids_allocated);
+        let w = Worker::new(
+            parts.detector,
+            stage,
+            queues,
+            stats.clone(),
+            (cfg.camera.width, cfg.camera.height),
+        );
+        let interval = Duration::from_secs_f64(cfg.pipeline.stats_interval_s);
+        let (slot2, stop2, fatal2) = (slot.clone(), stop.clone(), fatal.clone());
+        let worker = std::thread::Builder::new()
+            .name("worker".into())
+            .spawn(move || worker_loop(w, &slot2, &stop2, &fatal2, interval))
+            .expect("spawning the worker thread");
+        Pipeline {
+            stop,
+            slot,
+            stats,
+            fatal,
+            capture,
+            worker,
+            sinks,
+        }
+    }
+
+    /// The stream ended, or a stage failed: `stop` tells how.
+    pub fn is_finished(&self) -> bool {
+        self.worker.is_finished()
+    }
+
+    /// Stops capture and the worker, drains the sinks, and reports how the
+    /// pipeline ended. Threads still blocked after `STOP_DEADLINE` (a read
+    /// of stdin) are left behind.
+    pub fn stop(self) -> Ended {
+        self.stop.store(true, Ordering::Relaxed);
+        self.slot.close();
+        let deadline = Instant::now() + STOP_DEADLINE;
+        let worker = join_by(self.worker, deadline);
+        for s in self.sinks {
+            let _ = join_by(s, deadline);
+        }
+        let capture = join_by(self.capture, deadline);
+        let stats = self.stats.snapshot();
+        let end = match &worker {
+            Some(Ok(end)) => *end,
+            _ => WorkerEnd::default(),
+        };
+        let carry = Carry {
+            next_index: end.last_index.map_or(0, |i| i + 1),
+            t_base: end.last_t,
+            ids_allocated: end.ids,
+        };
+        let sink_fatal = self.fatal.lock().unwrap_or_else(|e| e.into_inner()).take();
+        let result = match (capture, worker, sink_fatal) {
+            (Some(Err(e)), _, _) => Err(e.into()),
+            (_, Some(Err(e)), _) => Err(e),
+            (_, _, Some(e)) => Err(Error::io(
+                e.to_string(),
+                std::io::Error::other("sink failed"),
+            )),
+            _ => Ok(()),
+        };
+        Ended {
+            carry,
+            stats,
+            result,
+        }
+    }
+}
+
+fn join_by<T>(h: JoinHandle<T>, deadline: Instant) -> Option<T> {
+    while !h.is_finished() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    if h.is_finished() {
+        h.join().ok()
+    } else {
+        None
+    }
+}
+
+fn worker_loop(
+    mut w: Worker,
+    slot: &Slot,
+    stop: &AtomicBool,
+    fatal: &Mutex<Option<SinkError>>,
+    interval: Duration,
+) -> Result<WorkerEnd, Error> {
+    let mut cur = Captured::default();
+    let mut end = WorkerEnd::default();
+    let mut next_stats = Instant::now() + interval;
+    let r = loop {
+        if stop.load(Ordering::Relaxed) {
+            break Ok(());
+        }
+        match slot.take(&mut cur, Duration::from_millis(50)) {
+            Take::Frame => {
+                if let Err(e) = w.process(&cur) {
+                    slot.close();
+                    break Err(e);
+                }
+                end.last_index = Some(cur.frame.index);
+                end.last_t = cur.frame.t;
+            }
+            Take::Empty => {}
+            Take::Closed => break Ok(()),
+        }
+        if Instant::now() >= next_stats {
+            next_stats += interval;
+            let snap = w.stats.snapshot();
+            tracing::info!("stats: {}", snap.line());
+            w.publish_stats(&snap);
+        }
+        if fatal.lock().unwrap_or_else(|e| e.into_inner()).is_some() {
+            slot.close();
+            break Ok(());
+        }
+    };
+    for q in &w.queues {
+        q.close();
+    }
+    end.ids = w.stage.tracker().ids_allocated();
+    if let Some(why) = w.stage.nobody_counted_reason() {
+        tracing::warn!("{why}");
+    }
+    r.map(|()| end)
+}
+
+fn sink_loop(
+    mut sink: Box<dyn Sink>,
+    q: &DropQueue<Output>,
+    stats: &Stats,
+    i: usize,
+    fatal: &Mutex<Option<SinkError>>,
+) {
+    let counters = stats.sink(i);
+    loop {
+        let Some(out) = q.pop(Duration::from_millis(100)) else {
+            if q.is_drained() {
+                break;
+            }
+            continue;
+        };
+        let r = match out.kind {
+            Kind::Poses => sink.write(&out),
+            Kind::Stats => out.stats.as_ref().map_or(Ok(()), |s| sink.stats(s)),
+        };
+        match r {
+            Ok(()) if out.kind == Kind::Poses => {
+                counters.written.fetch_add(1, Ordering::Relaxed);
+                stats.published(out.captured.elapsed());
+            }
+            Ok(()) => {}
+            Err(e) => {
+                counters.errors.fetch_add(1, Ordering::Relaxed);
+                tracing::error!("{e}");
+                if e.fatal {
+                    *fatal.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+                    q.recycle(out);
+                    break;
+                }
+            }
+        }
+        q.recycle(out);
+    }
+    if let Err(e) = sink.finish() {
+        tracing::error!("{e}");
+    }
+}
+
+/// The signals the daemon reacts to, as flags.
+#[derive(Debug, Clone, Default)]
+pub struct Signals {
+    /// SIGTERM / SIGINT: drain and exit.
+    pub term: Arc<AtomicBool>,
+    /// SIGHUP: re-read the config and rebuild.
+    pub hup: Arc<AtomicBool>,
+}
+
+/// The daemon: runs the pipeline of `cfg` (read from `path`) until the
+/// stream ends or `term` is set; on `hup` re-reads `path` and rebuilds,
+/// keeping the running pipeline when the new config is bad.
+pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
+    let mut cfg = cfg;
+    let mut p = Pipeline::start(&cfg, build(&cfg, false)?, Carry::default());
+    tracing::info!(config = %path.display(), "mocapd running");
+    loop {
+        std::thread::sleep(Duration::from_millis(20));
+        if signals.term.load(Ordering::Relaxed) {
+            tracing::info!("stopping (signal)");
+            return finish(p.stop());
+        }
+        if signals.hup.swap(false, Ordering::Relaxed) {
+            match Config::load_for_run(path) {
+                Err(e) => {
+                    tracing::error!("reload refused, the running config stays: {e}");
+                }
+                Ok(new) => {
+                    let ended = p.stop();
+                    log_final(&ended);
+                    ended.result?;
+                    let parts = match build(&new, true) {
+                        Ok(parts) => {
+                            cfg = new;
+                            parts
+                        }
+                        Err(e) => {
+                            tracing::error!("reload failed, restarting with the old config: {e}");
+                            build(&cfg, true)?
+                        }
+                    };
+                    p = Pipeline::start(&cfg, parts, ended.carry);
+                    tracing::info!(config = %path.display(), "config reloaded, pipeline rebuilt");
+                }
+            }
+        }
+        if p.is_finished() {
+            tracing::info!("stream ended");
+            return finish(p.stop());
+        }
+    }
+}
+
+fn log_final(e: &Ended) {
+    tracing::info!("stats: {}", e.stats.line());
+}
+
+fn finish(e: Ended) -> Result<(), Error> {
+    log_final(&e);
+    e.result
+}
