@@ -74,6 +74,16 @@ pub struct PoseFrame {
     pub persons: Vec<PosePerson>,
 }
 
+impl PoseFrame {
+    /// Copies `other` into `self`, reusing `self`'s buffer (a derived
+    /// `clone_from` would allocate a new one).
+    pub fn copy_from(&mut self, other: &PoseFrame) {
+        (self.frame, self.t, self.count) = (other.frame, other.t, other.count);
+        self.persons.clear();
+        self.persons.extend_from_slice(&other.persons);
+    }
+}
+
 /// What is wrong with a line of a detections stream.
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {

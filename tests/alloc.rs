@@ -1,6 +1,9 @@
 //! The tracking/fitting path performs no heap allocation per frame after
 //! warm-up: a counting global allocator watches `Tracker::step` over frames
-//! with two moving people (births, fits, association, a swap and a death).
+//! with two moving people (births, fits, association, a swap and a death),
+//! and then the daemon's whole worker loop around it (latest-frame slot,
+//! a scripted detector in place of ONNX Runtime, the stage, the sink queue
+//! and its consumer, the stats).
 
 use glam::DVec3;
 use mocapd::body::skeleton::dof;
@@ -11,6 +14,7 @@ use mocapd::formats::DetPerson;
 use mocapd::track::Tracker;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 
 struct Counting;
 static COUNT: AtomicUsize = AtomicUsize::new(0);
@@ -36,6 +40,8 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
+/// The counter is process-wide: the tests take turns.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 const CONFIG: &str =
     "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n\
@@ -84,6 +90,7 @@ fn tracker_step_does_not_allocate_after_warm_up() {
     let cfg = Config::from_toml(CONFIG, "alloc.toml").unwrap();
     let cam = Camera::from_config(&cfg.camera);
     let frames: Vec<Vec<DetPerson>> = (0..120).map(|n| frame(&cam, n)).collect();
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut tracker = Tracker::new(&cfg);
     for (n, f) in frames[..10].iter().enumerate() {
         tracker.step(n as f64 / 30.0, f);
@@ -110,4 +117,76 @@ fn tracker_step_does_not_allocate_after_warm_up() {
         "person B was deleted after leaving"
     );
     assert_eq!(allocations, 0, "heap allocations during 110 tracked frames");
+}
+
+/// Replays the scene's detections, as the real detector would fill `out`.
+struct Scripted(Vec<Vec<DetPerson>>);
+
+impl mocapd::detect::PersonDetector for Scripted {
+    fn detect(
+        &mut self,
+        frame: &mocapd::source::Frame,
+        out: &mut Vec<DetPerson>,
+    ) -> Result<mocapd::detect::Timing, mocapd::detect::DetectError> {
+        out.extend_from_slice(&self.0[frame.index as usize % self.0.len()]);
+        Ok(mocapd::detect::Timing::default())
+    }
+}
+
+#[test]
+fn the_worker_loop_does_not_allocate_after_warm_up() {
+    use mocapd::pipeline::queue::DropQueue;
+    use mocapd::pipeline::slot::{Captured, Policy, Slot, Take};
+    use mocapd::pipeline::stats::Stats;
+    use mocapd::pipeline::worker::Worker;
+    use mocapd::sink::Output;
+    use std::time::Duration;
+
+    let cfg = Config::from_toml(CONFIG, "alloc.toml").unwrap();
+    let cam = Camera::from_config(&cfg.camera);
+    let frames: Vec<Vec<DetPerson>> = (0..120).map(|n| frame(&cam, n)).collect();
+    let stats = Arc::new(Stats::new(&["q"]));
+    let queue = Arc::new(DropQueue::new(4, || Output::with_capacity(8)));
+    let slot = Slot::new(Policy::Overwrite);
+    let mut worker = Worker::new(
+        Box::new(Scripted(frames)),
+        mocapd::stage::Stage::new(&cfg),
+        vec![queue.clone()],
+        stats.clone(),
+        (640, 480),
+    );
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (mut capture, mut current) = (Captured::default(), Captured::default());
+    let mut step = |n: u64| {
+        // The three buffers circulate: each comes back to capture in turn.
+        (capture.frame.width, capture.frame.height) = (640, 480);
+        capture.frame.index = n;
+        capture.frame.t = n as f64 / 30.0;
+        slot.put(&mut capture).unwrap();
+        assert_eq!(slot.take(&mut current, Duration::ZERO), Take::Frame);
+        worker.process(&current).unwrap();
+        // The sink's side: pop, publish, recycle.
+        let out = queue.pop(Duration::ZERO).expect("an output per frame");
+        stats.published(out.captured.elapsed());
+        let count = out.poses.count;
+        queue.recycle(out);
+        count
+    };
+    for n in 0..10 {
+        step(n);
+    }
+    COUNT.store(0, Ordering::SeqCst);
+    ARMED.store(true, Ordering::SeqCst);
+    let mut max_count = 0;
+    for n in 10..120 {
+        max_count = max_count.max(step(n));
+    }
+    ARMED.store(false, Ordering::SeqCst);
+    let allocations = COUNT.load(Ordering::SeqCst);
+    assert_eq!(max_count, 2, "both people published");
+    assert_eq!(stats.snapshot().frames_processed, 120);
+    assert_eq!(
+        allocations, 0,
+        "heap allocations during 110 worker-loop frames"
+    );
 }

@@ -66,7 +66,7 @@ impl Worker {
         for (i, q) in self.queues.iter().enumerate() {
             let dropped = q.push(|o| {
                 o.kind = Kind::Poses;
-                o.poses.clone_from(poses);
+                o.poses.copy_from(poses);
                 o.events.clear();
                 o.events
                     .extend(events.iter().map(|e| TimedEvent::new(e, f.t, f.index)));
