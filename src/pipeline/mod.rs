@@ -35,6 +35,8 @@ use worker::Worker;
 
 /// How long `stop` waits for the threads before leaving them behind.
 pub const STOP_DEADLINE: Duration = Duration::from_millis(1500);
+/// The same on a reload, where the old pipeline's end must be known.
+const RELOAD_DEADLINE: Duration = Duration::from_secs(10);
 
 /// What a pipeline is built from; tests inject scripted parts.
 pub struct Parts {
@@ -115,6 +117,8 @@ pub struct Pipeline {
 struct WorkerEnd {
     last_index: Option<u64>,
     last_t: f64,
+    /// Stream time per frame number, from the last two frames processed.
+    period: f64,
     ids: u32,
 }
 
@@ -206,9 +210,14 @@ impl Pipeline {
     /// pipeline ended. Threads still blocked after `STOP_DEADLINE` (a read
     /// of stdin) are left behind.
     pub fn stop(self) -> Ended {
+        self.stop_within(STOP_DEADLINE)
+    }
+
+    /// `stop` with another deadline (a reload can wait longer than a SIGTERM).
+    pub fn stop_within(self, wait: Duration) -> Ended {
         self.stop.store(true, Ordering::Relaxed);
         self.slot.close();
-        let deadline = Instant::now() + STOP_DEADLINE;
+        let deadline = Instant::now() + wait;
         let worker = join_by(self.worker, deadline);
         for s in self.sinks {
             let _ = join_by(s, deadline);
@@ -221,7 +230,7 @@ impl Pipeline {
         };
         let carry = Carry {
             next_index: end.last_index.map_or(0, |i| i + 1),
-            t_base: end.last_t,
+            t_base: end.last_t + end.period,
             ids_allocated: end.ids,
         };
         let sink_fatal = self.fatal.lock().unwrap_or_else(|e| e.into_inner()).take();
@@ -272,6 +281,9 @@ fn worker_loop(
                 if let Err(e) = w.process(&cur) {
                     slot.close();
                     break Err(e);
+                }
+                if let Some(prev) = end.last_index.filter(|&p| cur.frame.index > p) {
+                    end.period = (cur.frame.t - end.last_t) / (cur.frame.index - prev) as f64;
                 }
                 end.last_index = Some(cur.frame.index);
                 end.last_t = cur.frame.t;
@@ -370,7 +382,7 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
                     tracing::error!("reload refused, the running config stays: {e}");
                 }
                 Ok(new) => {
-                    let ended = p.stop();
+                    let ended = p.stop_within(RELOAD_DEADLINE);
                     log_final(&ended);
                     ended.result?;
                     let parts = match build(&new, true) {
@@ -384,7 +396,11 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
                         }
                     };
                     p = Pipeline::start(&cfg, parts, ended.carry);
-                    tracing::info!(config = %path.display(), "config reloaded, pipeline rebuilt");
+                    tracing::info!(
+                        config = %path.display(),
+                        next_frame = ended.carry.next_index,
+                        "config reloaded, pipeline rebuilt"
+                    );
                 }
             }
         }

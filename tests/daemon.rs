@@ -1,0 +1,293 @@
+//! `mocapd run` end to end, as a user runs it: the real detector on the
+//! carphone clip, SIGTERM and SIGHUP sent to the process, bad input.
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+mod common;
+
+const CLIP: &str = "target/clips/carphone_pristine.y4m";
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mocapd-daemon-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A carphone config writing poses to `out`.
+fn config(uri: &str, pace: &str, looping: bool, out: &Path) -> String {
+    format!(
+        "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\n\
+         [source]\nuri = \"{uri}\"\npace = \"{pace}\"\nloop = {looping}\n\
+         [pipeline]\nstats_interval_s = 0.5\n\
+         [sinks.jsonl]\npath = \"{}\"\n",
+        out.display()
+    )
+}
+
+fn spawn(cfg: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_mocapd"))
+        .args(["run", "--config", &cfg.display().to_string()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("mocapd runs")
+}
+
+fn signal(child: &Child, sig: &str) {
+    let ok = Command::new("kill")
+        .args([&format!("-{sig}"), &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill -{sig}");
+}
+
+fn lines(p: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(p).unwrap_or_default();
+    assert!(text.is_empty() || text.ends_with('\n'), "last line cut");
+    text.lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+fn wait_lines(p: &Path, n: usize) {
+    let start = Instant::now();
+    while std::fs::read_to_string(p).map_or(0, |t| t.lines().count()) < n {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no {n} lines in {}",
+            p.display()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn stderr_of(mut child: Child) -> String {
+    let mut s = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut s).unwrap();
+    s
+}
+
+#[test]
+fn carphone_clip_counts_one_person_with_one_stable_id() {
+    let d = dir("carphone");
+    let (cfg, out) = (d.join("run.toml"), d.join("poses.jsonl"));
+    std::fs::write(&cfg, config(&format!("y4m:{CLIP}"), "fast", false, &out)).unwrap();
+    let o = common::run_mocapd(&["run", "--config", &cfg.display().to_string()], b"", None);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let poses = lines(&out);
+    assert_eq!(poses.len(), 120, "pace = fast processes every frame");
+    let frames: Vec<u64> = poses.iter().map(|p| p["frame"].as_u64().unwrap()).collect();
+    assert_eq!(frames, (0..120).collect::<Vec<_>>());
+    let ones = poses.iter().filter(|p| p["count"] == 1).count();
+    assert!(ones >= 114, "count 1 in {ones} of 120 frames");
+    let mut ids: Vec<u64> = poses
+        .iter()
+        .flat_map(|p| p["persons"].as_array().unwrap().iter())
+        .map(|p| p["id"].as_u64().unwrap())
+        .collect();
+    ids.dedup();
+    assert_eq!(ids, [1], "one stable id");
+    let person = &poses[60]["persons"][0];
+    assert_eq!(person["keypoints_conf"].as_array().unwrap().len(), 17);
+    // The man is seen from the chest up: his ankles are not measured.
+    assert_eq!(person["keypoints_conf"][15], 0.0, "{person}");
+    assert!(
+        person["keypoints_conf"][0].as_f64().unwrap() > 0.3,
+        "{person}"
+    );
+    assert!(person["t_first_seen"].as_f64().unwrap() < 0.1);
+    assert!(
+        err.contains("person entered") && err.contains("stats: in"),
+        "{err}"
+    );
+}
+
+#[test]
+fn sigterm_drains_and_exits_within_two_seconds() {
+    let d = dir("term");
+    let (cfg, out) = (d.join("run.toml"), d.join("poses.jsonl"));
+    std::fs::write(&cfg, config(&format!("y4m:{CLIP}"), "realtime", true, &out)).unwrap();
+    let mut child = spawn(&cfg);
+    wait_lines(&out, 15);
+    let sent = Instant::now();
+    signal(&child, "TERM");
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(sent.elapsed() < Duration::from_secs(5), "still running");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let took = sent.elapsed();
+    assert!(status.success(), "{status:?}: {}", stderr_of(child));
+    assert!(took < Duration::from_secs(2), "exit took {took:?}");
+    let poses = lines(&out);
+    assert!(poses.len() >= 15);
+    // Realtime playback may drop frames the worker cannot keep up with,
+    // never repeat or reorder them.
+    let frames: Vec<u64> = poses.iter().map(|p| p["frame"].as_u64().unwrap()).collect();
+    assert!(frames.windows(2).all(|w| w[1] > w[0]), "{frames:?}");
+}
+
+#[test]
+fn sighup_reloads_a_good_config_and_keeps_running_on_a_bad_one() {
+    let d = dir("hup");
+    let (cfg, out) = (d.join("run.toml"), d.join("poses.jsonl"));
+    let good = config(&format!("y4m:{CLIP}"), "realtime", true, &out);
+    std::fs::write(&cfg, &good).unwrap();
+    let mut child = spawn(&cfg);
+    wait_lines(&out, 10);
+    std::fs::write(&cfg, format!("{good}[fit]\niterations = 0\n")).unwrap();
+    signal(&child, "HUP");
+    let n = lines(&out).len();
+    wait_lines(&out, n + 15);
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "a bad reload stopped the daemon"
+    );
+    std::fs::write(&cfg, format!("{good}[fit]\niterations = 8\n")).unwrap();
+    signal(&child, "HUP");
+    std::thread::sleep(Duration::from_millis(800));
+    let n = lines(&out).len();
+    wait_lines(&out, n + 15);
+    signal(&child, "TERM");
+    let status = child.wait().unwrap();
+    let err = stderr_of(child);
+    assert!(status.success(), "{err}");
+    assert!(
+        err.contains("reload refused") && err.contains("fit.iterations = 0"),
+        "{err}"
+    );
+    assert!(err.contains("config reloaded"), "{err}");
+    // Frame numbers keep rising across the rebuild, and the id is not reused.
+    let poses = lines(&out);
+    let frames: Vec<u64> = poses.iter().map(|p| p["frame"].as_u64().unwrap()).collect();
+    assert!(frames.windows(2).all(|w| w[1] > w[0]), "{frames:?}");
+    let ts: Vec<f64> = poses.iter().map(|p| p["t"].as_f64().unwrap()).collect();
+    assert!(ts.windows(2).all(|w| w[1] >= w[0]), "t goes backwards");
+    let ids: Vec<u64> = poses
+        .iter()
+        .flat_map(|p| p["persons"].as_array().unwrap().iter())
+        .map(|p| p["id"].as_u64().unwrap())
+        .collect();
+    assert!(
+        ids.windows(2).all(|w| w[1] >= w[0]),
+        "an id was reused: {ids:?}"
+    );
+    assert!(
+        *ids.last().unwrap() >= 2,
+        "the rebuilt tracker's person has a new id"
+    );
+}
+
+fn run_fails(cfg_text: &str, name: &str, code: i32, needles: &[&str]) -> PathBuf {
+    let d = dir(name);
+    let cfg = d.join("run.toml");
+    std::fs::write(
+        &cfg,
+        cfg_text.replace("OUT", &d.join("poses.jsonl").display().to_string()),
+    )
+    .unwrap();
+    let o = common::run_mocapd(&["run", "--config", &cfg.display().to_string()], b"", None);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(code), "{name}: {err}");
+    let last = err.trim().lines().last().unwrap_or("");
+    for n in needles {
+        assert!(last.contains(n), "{name}: {n:?} not in {last:?}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+    d.join("poses.jsonl")
+}
+
+#[test]
+fn bad_input_is_one_clear_sentence_with_its_exit_code() {
+    let cam = "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\n";
+    let sink = "[sinks.jsonl]\npath = \"OUT\"\n";
+    run_fails(
+        &format!("{cam}{sink}"),
+        "nosource",
+        78,
+        &["[source] is missing"],
+    );
+    run_fails(
+        &format!("{cam}[source]\nuri = \"y4m:{CLIP}\"\n"),
+        "nosink",
+        78,
+        &["no sink"],
+    );
+    run_fails(
+        &format!("{cam}[source]\nuri = \"y4m:/nonexistent.y4m\"\n{sink}"),
+        "missing",
+        74,
+        &["/nonexistent.y4m"],
+    );
+    run_fails(
+        &format!("{cam}[source]\nuri = \"v4l2:/dev/video99\"\n{sink}"),
+        "nodevice",
+        74,
+        &["/dev/video99"],
+    );
+    run_fails(
+        &format!("{cam}[source]\nuri = \"y4m:{CLIP}\"\n[sinks.jsonl]\npath = \"/nonexistent/dir/p.jsonl\"\n"),
+        "sinkpath",
+        74,
+        &["sinks.jsonl.path", "/nonexistent/dir/p.jsonl"],
+    );
+    run_fails(
+        &format!("[camera]\nwidth = 640\nheight = 480\nhfov_deg = 55.0\n[source]\nuri = \"y4m:{CLIP}\"\npace = \"fast\"\n{sink}"),
+        "size",
+        78,
+        &["176x144", "640x480"],
+    );
+    run_fails(
+        &format!("{cam}[source]\nuri = \"y4m:{CLIP}\"\npace = \"slow\"\n{sink}"),
+        "pace",
+        78,
+        &["pace", "line 7", "unknown variant `slow`"],
+    );
+    // A file that ends mid-frame: exit 65, the frames before it kept.
+    let d = dir("cut");
+    let clip = std::fs::read(CLIP).unwrap();
+    let cut = d.join("cut.y4m");
+    std::fs::write(&cut, &clip[..clip.len() / 2]).unwrap();
+    let poses = run_fails(
+        &format!(
+            "{cam}[source]\nuri = \"y4m:{}\"\npace = \"fast\"\n{sink}",
+            cut.display()
+        ),
+        "cut",
+        65,
+        &["truncated", "frame 59"],
+    );
+    assert_eq!(
+        lines(&poses).len(),
+        59,
+        "the whole frames before the cut are kept"
+    );
+}
+
+#[test]
+fn a_single_photo_says_why_nobody_was_counted() {
+    let d = dir("photo");
+    let photos = d.join("photos");
+    std::fs::create_dir_all(&photos).unwrap();
+    std::fs::copy("tests/data/carphone_f30_422.jpg", photos.join("a.jpg")).unwrap();
+    let out = d.join("poses.jsonl");
+    let cfg = d.join("run.toml");
+    std::fs::write(
+        &cfg,
+        config(&format!("images:{}", photos.display()), "fast", false, &out),
+    )
+    .unwrap();
+    let o = common::run_mocapd(&["run", "--config", &cfg.display().to_string()], b"", None);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(lines(&out).len(), 1);
+    assert!(err.contains("birth_frames = 2 consecutive frames"), "{err}");
+}
