@@ -111,6 +111,14 @@ impl SourceConfig {
             p.push(format!("source.fps = {} must be in (0, 1000]", self.fps));
         }
         range_u(p, "source.buffers", self.buffers, 2, 32);
+        let file = (self.uri.starts_with("y4m:") && self.uri != "y4m:-")
+            || self.uri.starts_with("images:");
+        if self.loop_ && !file {
+            p.push(format!(
+                "source.loop = true needs a file source (y4m:PATH or images:DIR); {:?} cannot be played again",
+                self.uri
+            ));
+        }
     }
 }
 

@@ -52,6 +52,12 @@ impl Capture {
                 Ok(got) => got,
                 Err(e) if self.live && !self.stop.load(Ordering::Relaxed) => {
                     self.lost(&e);
+                    // The reopened camera counts from 0: continue the run's
+                    // frame numbers and time, as a loop does.
+                    if let Some(i) = last_index.take() {
+                        index_base = i + 1;
+                        t_base = last_t + period;
+                    }
                     continue;
                 }
                 Err(e) => return Err(e),

@@ -377,9 +377,16 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
             return finish(p.stop());
         }
         if signals.hup.swap(false, Ordering::Relaxed) {
+            let stdin = |c: &Config| c.source.as_ref().is_some_and(|s| s.uri == "y4m:-");
             match Config::load_for_run(path) {
                 Err(e) => {
                     tracing::error!("reload refused, the running config stays: {e}");
+                }
+                Ok(_) if stdin(&cfg) => {
+                    tracing::error!(
+                        "reload refused, the running config stays: the source is stdin (y4m:-), \
+                         which cannot be opened again mid-stream; restart mocapd instead"
+                    );
                 }
                 Ok(new) => {
                     let ended = p.stop_within(RELOAD_DEADLINE);
