@@ -125,8 +125,27 @@ fn sigterm_drains_and_exits_within_two_seconds() {
         std::thread::sleep(Duration::from_millis(10));
     };
     let took = sent.elapsed();
-    assert!(status.success(), "{status:?}: {}", stderr_of(child));
+    let err = stderr_of(child);
+    assert!(status.success(), "{status:?}: {err}");
     assert!(took < Duration::from_secs(2), "exit took {took:?}");
+    // The final stats line: every frame read was processed or dropped.
+    let last = err
+        .lines()
+        .rev()
+        .find(|l| l.contains("stats: in"))
+        .expect(&err);
+    let count = |what: &str| -> u64 {
+        let before = &last[..last
+            .find(what)
+            .unwrap_or_else(|| panic!("{what} in {last}"))];
+        before.split_whitespace().last().unwrap().parse().unwrap()
+    };
+    let (read, processed, dropped) = (
+        count(" in,"),
+        count(" processed,"),
+        count(" dropped at capture"),
+    );
+    assert_eq!(read, processed + dropped, "{last}");
     let poses = lines(&out);
     assert!(poses.len() >= 15);
     // Realtime playback may drop frames the worker cannot keep up with,

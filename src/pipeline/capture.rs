@@ -47,10 +47,13 @@ impl Capture {
         let (mut last_index, mut last_t) = (None::<u64>, 0.0f64);
         let mut period = 1.0 / self.cfg.fps;
         let mut clock: Option<(Instant, f64)> = None;
+        // Skipped frames of the sources replaced so far (reopens, loops).
+        let mut skipped_before = 0;
         while !self.stop.load(Ordering::Relaxed) {
             let got = match self.source.next_frame(&mut buf.frame) {
                 Ok(got) => got,
                 Err(e) if self.live && !self.stop.load(Ordering::Relaxed) => {
+                    skipped_before += self.source.skipped_frames();
                     self.lost(&e);
                     // The reopened camera counts from 0: continue the run's
                     // frame numbers and time, as a loop does.
@@ -69,6 +72,7 @@ impl Capture {
                 // Design: t keeps rising one frame period past the last frame.
                 index_base = last_index.map_or(0, |i| i + 1);
                 t_base = last_t + period;
+                skipped_before += self.source.skipped_frames();
                 self.source = (self.reopen)()?;
                 last_index = None;
                 continue;
@@ -89,13 +93,21 @@ impl Capture {
                 sleep_until(due, &self.stop);
             }
             buf.at = Instant::now();
+            self.stats.skipped_source.store(
+                skipped_before + self.source.skipped_frames(),
+                Ordering::Relaxed,
+            );
             self.stats.frames_in.fetch_add(1, Ordering::Relaxed);
             match self.slot.put(&mut buf) {
                 Ok(true) => {
                     self.stats.dropped_capture.fetch_add(1, Ordering::Relaxed);
                 }
                 Ok(false) => {}
-                Err(_closed) => return Ok(()),
+                Err(_closed) => {
+                    // Read while the pipeline stopped: in, never processed.
+                    self.stats.dropped_capture.fetch_add(1, Ordering::Relaxed);
+                    return Ok(());
+                }
             }
         }
         Ok(())

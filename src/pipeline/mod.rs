@@ -223,6 +223,10 @@ impl Pipeline {
             let _ = join_by(s, deadline);
         }
         let capture = join_by(self.capture, deadline);
+        // A frame left in the slot at a stop was read but never processed.
+        if self.slot.discard() {
+            self.stats.dropped_capture.fetch_add(1, Ordering::Relaxed);
+        }
         let stats = self.stats.snapshot();
         let end = match &worker {
             Some(Ok(end)) => *end,
@@ -412,8 +416,11 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
             }
         }
         if p.is_finished() {
-            tracing::info!("stream ended");
-            return finish(p.stop());
+            let ended = p.stop();
+            if ended.result.is_ok() {
+                tracing::info!("stream ended");
+            }
+            return finish(ended);
         }
     }
 }

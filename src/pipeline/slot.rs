@@ -128,6 +128,11 @@ impl Slot {
         self.cv.notify_all();
     }
 
+    /// Empties the slot; true if it held a frame (never taken: a drop).
+    pub fn discard(&self) -> bool {
+        std::mem::replace(&mut self.lock().full, false)
+    }
+
     pub fn is_closed(&self) -> bool {
         self.lock().closed
     }

@@ -29,6 +29,8 @@ pub struct Stats {
     pub dropped_capture: AtomicU64,
     pub processed: AtomicU64,
     pub camera_lost: AtomicU64,
+    /// Frames the source read but could not deliver (damaged camera frames).
+    pub skipped_source: AtomicU64,
     pub persons: AtomicU64,
     detect_ns: AtomicU64,
     track_ns: AtomicU64,
@@ -65,6 +67,7 @@ pub struct Snapshot {
     pub frames_processed: u64,
     pub dropped_capture: u64,
     pub camera_lost: u64,
+    pub skipped_source: u64,
     pub persons: u64,
     pub ids: Vec<u32>,
     /// Capture to publish, over the interval; null without published frames.
@@ -86,6 +89,7 @@ impl Stats {
             dropped_capture: AtomicU64::new(0),
             processed: AtomicU64::new(0),
             camera_lost: AtomicU64::new(0),
+            skipped_source: AtomicU64::new(0),
             persons: AtomicU64::new(0),
             detect_ns: AtomicU64::new(0),
             track_ns: AtomicU64::new(0),
@@ -146,6 +150,7 @@ impl Stats {
             frames_processed: processed,
             dropped_capture: self.dropped_capture.load(Relaxed),
             camera_lost: self.camera_lost.load(Relaxed),
+            skipped_source: self.skipped_source.load(Relaxed),
             persons: self.persons.load(Relaxed),
             ids: self.ids.lock().unwrap_or_else(|e| e.into_inner()).clone(),
             latency_p50_ms: quantile_ms(&counts, 0.5),
@@ -196,8 +201,11 @@ impl Snapshot {
             self.frames_processed,
             self.dropped_capture,
             sinks.join(", "),
-            if self.camera_lost > 0 {
-                format!("; camera lost {} time(s)", self.camera_lost)
+            if self.camera_lost + self.skipped_source > 0 {
+                format!(
+                    "; camera lost {} time(s), {} damaged frame(s) skipped",
+                    self.camera_lost, self.skipped_source
+                )
             } else {
                 String::new()
             }

@@ -44,6 +44,12 @@ pub enum SourceError {
 pub trait FrameSource: Send {
     /// Reads the next frame into `frame`; false at the end of the stream.
     fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, SourceError>;
+
+    /// Frames the source read but could not deliver (a camera's damaged
+    /// frames), so far.
+    fn skipped_frames(&self) -> u64 {
+        0
+    }
 }
 
 /// Opens the source named by `uri`; `fps` times an image folder's frames.

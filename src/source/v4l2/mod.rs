@@ -82,11 +82,6 @@ impl V4l2Source {
     pub fn mode(&self) -> &Mode {
         &self.mode
     }
-
-    /// Frames dropped so far: flagged bad by the driver or undecodable.
-    pub fn skipped_frames(&self) -> u64 {
-        self.skipped
-    }
 }
 
 fn io_error(uri: &str, kind: io::ErrorKind, message: String) -> SourceError {
@@ -250,6 +245,11 @@ fn lost_message(e: &io::Error, timeout: Duration) -> String {
 }
 
 impl FrameSource for V4l2Source {
+    /// Frames the driver flagged as damaged or that did not decode.
+    fn skipped_frames(&self) -> u64 {
+        self.skipped
+    }
+
     fn next_frame(&mut self, frame: &mut Frame) -> Result<bool, SourceError> {
         let lost = |message: String| SourceError::Lost {
             uri: self.uri.clone(),
