@@ -190,18 +190,36 @@ fn sighup_reloads_a_good_config_and_keeps_running_on_a_bad_one() {
     assert!(frames.windows(2).all(|w| w[1] > w[0]), "{frames:?}");
     let ts: Vec<f64> = poses.iter().map(|p| p["t"].as_f64().unwrap()).collect();
     assert!(ts.windows(2).all(|w| w[1] >= w[0]), "t goes backwards");
-    let ids: Vec<u64> = poses
+    // The rebuilt pipeline starts at the frame the log names; its ids
+    // continue above every id of the old one.
+    let reload_line = err
+        .lines()
+        .rfind(|l| l.contains("config reloaded"))
+        .unwrap();
+    let at: u64 = reload_line
+        .split("next_frame=")
+        .nth(1)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    let ids = |keep: &dyn Fn(u64) -> bool| -> Vec<u64> {
+        poses
+            .iter()
+            .filter(|p| keep(p["frame"].as_u64().unwrap()))
+            .flat_map(|p| p["persons"].as_array().unwrap().iter())
+            .map(|p| p["id"].as_u64().unwrap())
+            .collect()
+    };
+    let (before, after) = (ids(&|f| f < at), ids(&|f| f >= at));
+    let old_max = *before
         .iter()
-        .flat_map(|p| p["persons"].as_array().unwrap().iter())
-        .map(|p| p["id"].as_u64().unwrap())
-        .collect();
+        .max()
+        .expect("someone counted before the reload");
+    assert!(!after.is_empty(), "nobody counted after the reload");
     assert!(
-        ids.windows(2).all(|w| w[1] >= w[0]),
-        "an id was reused: {ids:?}"
-    );
-    assert!(
-        *ids.last().unwrap() >= 2,
-        "the rebuilt tracker's person has a new id"
+        after.iter().all(|&i| i > old_max),
+        "an id was reused: {before:?} then {after:?}"
     );
 }
 

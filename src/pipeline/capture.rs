@@ -92,7 +92,6 @@ impl Capture {
                 let due = start + Duration::from_secs_f64((buf.frame.t - t0).max(0.0));
                 sleep_until(due, &self.stop);
             }
-            buf.at = Instant::now();
             self.stats.skipped_source.store(
                 skipped_before + self.source.skipped_frames(),
                 Ordering::Relaxed,

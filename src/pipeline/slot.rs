@@ -19,7 +19,8 @@ pub enum Policy {
     Wait,
 }
 
-/// A frame and the instant capture finished reading it.
+/// A frame and the instant it entered the slot (capture-to-publish latency
+/// starts there).
 #[derive(Debug, Clone)]
 pub struct Captured {
     pub frame: Frame,
@@ -88,6 +89,8 @@ impl Slot {
         if s.closed {
             return Err(Closed);
         }
+        // Latency counts from here: with `Wait`, not the wait for the slot.
+        frame.at = Instant::now();
         let dropped = s.full;
         std::mem::swap(&mut s.buf, frame);
         s.full = true;
