@@ -12,6 +12,12 @@ pub struct ImageSize {
     pub height: u32,
 }
 
+/// `v` rounded to a multiple of 1 / `scale` (e.g. 1e4: 0.1 mm in metres),
+/// as the JSON outputs write numbers.
+pub fn round(v: f64, scale: f64) -> f64 {
+    (v * scale).round() / scale
+}
+
 /// One COCO-17 keypoint per entry: `[u, v, c]` (detections) or `[x, y, z]`.
 pub type Keypoints = [[f64; 3]; NUM_KEYPOINTS];
 

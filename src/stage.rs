@@ -10,7 +10,7 @@
 
 use crate::coco::{self, NUM_KEYPOINTS};
 use crate::config::Config;
-use crate::formats::{DetPerson, PoseFrame, PosePerson};
+use crate::formats::{round, DetPerson, PoseFrame, PosePerson};
 use crate::track::{Event, Track, Tracker};
 
 pub struct Stage {
@@ -112,8 +112,4 @@ fn pose_person(tr: &Track) -> PosePerson {
         keypoints_conf: std::array::from_fn::<f64, NUM_KEYPOINTS, _>(|k| round(tr.conf[k], 1e3)),
         t_first_seen: round(tr.t_first_seen, 1e4),
     }
-}
-
-fn round(v: f64, scale: f64) -> f64 {
-    (v * scale).round() / scale
 }

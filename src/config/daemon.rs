@@ -78,13 +78,6 @@ pub struct SinksConfig {
     pub can: Option<toml::Value>,
 }
 
-impl SinksConfig {
-    /// How many sinks are configured.
-    pub fn count(&self) -> usize {
-        usize::from(self.jsonl.is_some())
-    }
-}
-
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JsonlSinkConfig {
@@ -141,6 +134,11 @@ impl PipelineConfig {
 }
 
 impl SinksConfig {
+    /// How many sinks are configured.
+    pub fn count(&self) -> usize {
+        usize::from(self.jsonl.is_some())
+    }
+
     pub(super) fn validate_into(&self, p: &mut Vec<String>) {
         if let Some(j) = &self.jsonl {
             if j.path.is_empty() {

@@ -4,7 +4,7 @@
 //! of the original frame (interfaces.md's detections format).
 
 use super::letterbox::Mapping;
-use crate::formats::DetPerson;
+use crate::formats::{round, DetPerson};
 
 /// Values per candidate person.
 pub const PERSON_STRIDE: usize = 56;
@@ -39,24 +39,16 @@ pub fn decode(
                 0.0
             };
             if u.is_finite() && v.is_finite() {
-                [round2(u), round2(v), round3(c)]
+                [round(u, 1e2), round(v, 1e2), round(c, 1e3)]
             } else {
                 [0.0, 0.0, 0.0]
             }
         });
         out.push(DetPerson {
-            score: round3(score),
+            score: round(score, 1e3),
             keypoints,
         });
     }
-}
-
-fn round2(v: f64) -> f64 {
-    (v * 100.0).round() / 100.0
-}
-
-fn round3(v: f64) -> f64 {
-    (v * 1000.0).round() / 1000.0
 }
 
 #[cfg(test)]

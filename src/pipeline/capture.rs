@@ -44,8 +44,7 @@ impl Capture {
         let mut buf = Captured::default();
         // Loop playback: offsets added to the file's own index and time.
         let (mut index_base, mut t_base) = (self.index_base, self.t_base);
-        let (mut last_index, mut last_t) = (None::<u64>, 0.0f64);
-        let mut period = 1.0 / self.cfg.fps;
+        let mut numbering = Numbering::new(1.0 / self.cfg.fps);
         let mut clock: Option<(Instant, f64)> = None;
         // Skipped frames of the sources replaced so far (reopens, loops).
         let mut skipped_before = 0;
@@ -57,36 +56,28 @@ impl Capture {
                     self.lost(&e);
                     // The reopened camera counts from 0: continue the run's
                     // frame numbers and time, as a loop does.
-                    if let Some(i) = last_index.take() {
-                        index_base = i + 1;
-                        t_base = last_t + period;
+                    if let Some((i, t)) = numbering.restart() {
+                        (index_base, t_base) = (i, t);
                     }
                     continue;
                 }
                 Err(e) => return Err(e),
             };
             if !got {
-                if !self.cfg.loop_ || last_index.is_none() {
+                if !self.cfg.loop_ {
                     return Ok(());
                 }
-                // Design: t keeps rising one frame period past the last frame.
-                index_base = last_index.map_or(0, |i| i + 1);
-                t_base = last_t + period;
+                let Some((i, t)) = numbering.restart() else {
+                    return Ok(());
+                };
+                (index_base, t_base) = (i, t);
                 skipped_before += self.source.skipped_frames();
                 self.source = (self.reopen)()?;
-                last_index = None;
                 continue;
             }
             buf.frame.index += index_base;
             buf.frame.t += t_base;
-            if let Some(prev) = last_index.filter(|&p| buf.frame.index > p) {
-                let dt = (buf.frame.t - last_t) / (buf.frame.index - prev) as f64;
-                if dt > 0.0 {
-                    period = dt;
-                }
-            }
-            last_index = Some(buf.frame.index);
-            last_t = buf.frame.t;
+            numbering.observe(buf.frame.index, buf.frame.t);
             if self.cfg.pace == Pace::Realtime && !self.live {
                 let (start, t0) = *clock.get_or_insert((Instant::now(), buf.frame.t));
                 let due = start + Duration::from_secs_f64((buf.frame.t - t0).max(0.0));
@@ -132,6 +123,44 @@ impl Capture {
                 }
             }
         }
+    }
+}
+
+/// Where a stream continues when it starts again (a loop, a reopened
+/// camera, a rebuilt pipeline): the frame after the last one seen, one frame
+/// period later, the period taken from the last two frames.
+#[derive(Debug, Clone, Copy)]
+pub struct Numbering {
+    last: Option<(u64, f64)>,
+    period: f64,
+}
+
+impl Numbering {
+    /// `period`: the frame period assumed until two frames were seen.
+    pub fn new(period: f64) -> Numbering {
+        Numbering { last: None, period }
+    }
+
+    pub fn observe(&mut self, index: u64, t: f64) {
+        if let Some((prev, prev_t)) = self.last.filter(|&(p, _)| index > p) {
+            let dt = (t - prev_t) / (index - prev) as f64;
+            if dt > 0.0 {
+                self.period = dt;
+            }
+        }
+        self.last = Some((index, t));
+    }
+
+    /// The frame number and time to continue from; None before any frame.
+    pub fn next(&self) -> Option<(u64, f64)> {
+        self.last.map(|(i, t)| (i + 1, t + self.period))
+    }
+
+    /// `next`, and forgets the last frame (the new stream counts from 0).
+    pub fn restart(&mut self) -> Option<(u64, f64)> {
+        let next = self.next();
+        self.last = None;
+        next
     }
 }
 

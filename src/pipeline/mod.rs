@@ -22,7 +22,7 @@ use crate::error::Error;
 use crate::sink::{jsonl::JsonlSink, Kind, Output, Sink, SinkError};
 use crate::source::{self, v4l2, FrameSource, SourceError};
 use crate::stage::Stage;
-use capture::{Capture, Opener};
+use capture::{Capture, Numbering, Opener};
 use queue::DropQueue;
 use slot::{Captured, Policy, Slot, Take};
 use stats::Stats;
@@ -113,13 +113,20 @@ pub struct Pipeline {
 }
 
 /// What the worker leaves for a rebuilt pipeline.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct WorkerEnd {
-    last_index: Option<u64>,
-    last_t: f64,
-    /// Stream time per frame number, from the last two frames processed.
-    period: f64,
+    /// The frames processed, for where the next pipeline continues.
+    numbering: Numbering,
     ids: u32,
+}
+
+impl Default for WorkerEnd {
+    fn default() -> Self {
+        WorkerEnd {
+            numbering: Numbering::new(0.0),
+            ids: 0,
+        }
+    }
 }
 
 /// How a pipeline ended.
@@ -232,9 +239,10 @@ impl Pipeline {
             Some(Ok(end)) => *end,
             _ => WorkerEnd::default(),
         };
+        let (next_index, t_base) = end.numbering.next().unwrap_or((0, 0.0));
         let carry = Carry {
-            next_index: end.last_index.map_or(0, |i| i + 1),
-            t_base: end.last_t + end.period,
+            next_index,
+            t_base,
             ids_allocated: end.ids,
         };
         let sink_fatal = self.fatal.lock().unwrap_or_else(|e| e.into_inner()).take();
@@ -286,11 +294,7 @@ fn worker_loop(
                     slot.close();
                     break Err(e);
                 }
-                if let Some(prev) = end.last_index.filter(|&p| cur.frame.index > p) {
-                    end.period = (cur.frame.t - end.last_t) / (cur.frame.index - prev) as f64;
-                }
-                end.last_index = Some(cur.frame.index);
-                end.last_t = cur.frame.t;
+                end.numbering.observe(cur.frame.index, cur.frame.t);
             }
             Take::Empty => {}
             Take::Closed => break Ok(()),

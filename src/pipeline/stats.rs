@@ -239,7 +239,7 @@ fn quantile_ms(counts: &[u64], q: f64) -> Option<f64> {
 }
 
 fn round2(v: f64) -> f64 {
-    (v * 100.0).round() / 100.0
+    crate::formats::round(v, 1e2)
 }
 
 #[cfg(test)]
