@@ -19,8 +19,8 @@ mkdir -p "$D"
 
 echo "== mocapd run --config configs/demo.toml (target/clips/carphone_pristine.y4m, 176x144, 4 s)"
 "$B" run --config configs/demo.toml
-echo "3D poses in $D/carphone.poses.jsonl ($(wc -l < "$D/carphone.poses.jsonl") frames); frame 60:"
-sed -n 61p "$D/carphone.poses.jsonl" | cut -c1-300
+echo "3D poses in $D/carphone.poses.jsonl ($(wc -l < "$D/carphone.poses.jsonl") frames processed; realtime playback drops what the machine cannot keep up with); the last one:"
+tail -n 1 "$D/carphone.poses.jsonl" | cut -c1-300
 echo
 
 echo "== sim | fit | eval on the built-in walk scene"
