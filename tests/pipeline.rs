@@ -6,7 +6,7 @@ use mocapd::config::Config;
 use mocapd::detect::{DetectError, PersonDetector, Timing};
 use mocapd::formats::DetPerson;
 use mocapd::pipeline::{Carry, Parts, Pipeline};
-use mocapd::sink::{Output, Sink, SinkError};
+use mocapd::sink::{Delivery, Output, Sink, SinkError};
 use mocapd::source::{Frame, FrameSource, SourceError};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -56,11 +56,11 @@ impl Sink for Counting {
     fn name(&self) -> &'static str {
         "counting"
     }
-    fn write(&mut self, out: &Output) -> Result<(), SinkError> {
+    fn write(&mut self, out: &Output) -> Result<Delivery, SinkError> {
         std::thread::sleep(self.delay);
         self.frames.fetch_add(1, Ordering::SeqCst);
         self.last_frame.store(out.poses.frame, Ordering::SeqCst);
-        Ok(())
+        Ok(Delivery::Sent)
     }
 }
 

@@ -19,7 +19,7 @@ pub mod worker;
 use crate::config::{Config, Pace};
 use crate::detect::{Detector, PersonDetector};
 use crate::error::Error;
-use crate::sink::{jsonl::JsonlSink, Kind, Output, Sink, SinkError};
+use crate::sink::{jsonl::JsonlSink, Delivery, Kind, Output, Sink, SinkError};
 use crate::source::{self, v4l2, FrameSource, SourceError};
 use crate::stage::Stage;
 use capture::{Capture, Numbering, Opener};
@@ -337,14 +337,24 @@ fn sink_loop(
         };
         let r = match out.kind {
             Kind::Poses => sink.write(&out),
-            Kind::Stats => out.stats.as_ref().map_or(Ok(()), |s| sink.stats(s)),
+            Kind::Stats => out
+                .stats
+                .as_ref()
+                .map_or(Ok(()), |s| sink.stats(s))
+                .map(|()| Delivery::Sent),
         };
         match r {
-            Ok(()) if out.kind == Kind::Poses => {
+            Ok(Delivery::Sent) if out.kind == Kind::Poses => {
                 counters.written.fetch_add(1, Ordering::Relaxed);
                 stats.published(out.captured.elapsed());
             }
-            Ok(()) => {}
+            Ok(Delivery::RateLimited) => {
+                counters.rate_limited.fetch_add(1, Ordering::Relaxed);
+            }
+            Ok(Delivery::Undelivered) => {
+                counters.undelivered.fetch_add(1, Ordering::Relaxed);
+            }
+            Ok(Delivery::Sent) => {}
             Err(e) => {
                 counters.errors.fetch_add(1, Ordering::Relaxed);
                 tracing::error!("{e}");

@@ -18,7 +18,12 @@ const RATIO: f64 = 1.1;
 #[derive(Debug, Default)]
 pub struct SinkCounters {
     pub written: AtomicU64,
+    /// Dropped from the sink's queue (the sink fell behind).
     pub dropped: AtomicU64,
+    /// Left out by the sink's configured rate or its link's capacity.
+    pub rate_limited: AtomicU64,
+    /// Not delivered: the peer or device was away.
+    pub undelivered: AtomicU64,
     pub errors: AtomicU64,
 }
 
@@ -53,6 +58,8 @@ pub struct SinkSnapshot {
     pub name: String,
     pub written: u64,
     pub dropped: u64,
+    pub rate_limited: u64,
+    pub undelivered: u64,
     pub errors: u64,
 }
 
@@ -164,6 +171,8 @@ impl Stats {
                     name: name.clone(),
                     written: c.written.load(Relaxed),
                     dropped: c.dropped.load(Relaxed),
+                    rate_limited: c.rate_limited.load(Relaxed),
+                    undelivered: c.undelivered.load(Relaxed),
                     errors: c.errors.load(Relaxed),
                 })
                 .collect(),
@@ -184,7 +193,16 @@ impl Snapshot {
         let sinks: Vec<String> = self
             .sinks
             .iter()
-            .map(|s| format!("{} {} written {} dropped", s.name, s.written, s.dropped))
+            .map(|s| {
+                let mut l = format!("{} {} written {} dropped", s.name, s.written, s.dropped);
+                if s.rate_limited > 0 {
+                    l += &format!(" {} rate-limited", s.rate_limited);
+                }
+                if s.undelivered > 0 {
+                    l += &format!(" {} undelivered", s.undelivered);
+                }
+                l
+            })
             .collect();
         format!(
             "in {:.1} fps, out {:.1} fps; persons {} (ids {:?}); latency p50 {} ms p99 {} ms; \

@@ -3,7 +3,7 @@
 //! broker at all. Each line goes out in one write, so a reader (or a file
 //! cut by a kill) never sees half a line.
 
-use super::{Output, Sink, SinkError};
+use super::{Delivery, Output, Sink, SinkError};
 use crate::config::JsonlSinkConfig;
 use crate::error::Error;
 use crate::offline::JsonLines;
@@ -48,10 +48,11 @@ impl Sink for JsonlSink {
         "jsonl"
     }
 
-    fn write(&mut self, out: &Output) -> Result<(), SinkError> {
+    fn write(&mut self, out: &Output) -> Result<Delivery, SinkError> {
         self.out
             .write(&out.poses)
             .and_then(|()| self.out.flush())
+            .map(|()| Delivery::Sent)
             .map_err(|e| SinkError {
                 sink: "jsonl",
                 message: format!("{}: {e}", self.path),

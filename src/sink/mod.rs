@@ -82,10 +82,23 @@ pub struct SinkError {
     pub fatal: bool,
 }
 
+/// What a sink did with one frame. Only `Sent` counts as written; the
+/// others are counted apart in the stats, so nothing vanishes silently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delivery {
+    Sent,
+    /// Left out by design: a configured rate (MQTT `poses_max_hz`) or what
+    /// the link carries (UART baud, CAN bus budget).
+    RateLimited,
+    /// Could not go out now (peer disconnected, device absent, buffer
+    /// full); the sink retries the link, not this frame.
+    Undelivered,
+}
+
 pub trait Sink: Send {
     fn name(&self) -> &'static str;
-    /// One processed frame.
-    fn write(&mut self, out: &Output) -> Result<(), SinkError>;
+    /// One processed frame (its poses and entered/left events).
+    fn write(&mut self, out: &Output) -> Result<Delivery, SinkError>;
     /// A periodic stats snapshot; sinks that do not publish stats ignore it.
     fn stats(&mut self, _snap: &Snapshot) -> Result<(), SinkError> {
         Ok(())
