@@ -1,20 +1,17 @@
 //! `mocapd run` end to end, as a user runs it: the real detector on the
 //! carphone clip, SIGTERM and SIGHUP sent to the process, bad input.
 
-use std::io::Read;
+use common::daemon::{lines, signal, spawn, stderr_of, wait_lines};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
 
-const CLIP: &str = "target/clips/carphone_pristine.y4m";
-
 fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mocapd-daemon-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::daemon::dir("daemon", name)
 }
+
+const CLIP: &str = "target/clips/carphone_pristine.y4m";
 
 /// A carphone config writing poses to `out`.
 fn config(uri: &str, pace: &str, looping: bool, out: &Path) -> String {
@@ -25,51 +22,6 @@ fn config(uri: &str, pace: &str, looping: bool, out: &Path) -> String {
          [sinks.jsonl]\npath = \"{}\"\n",
         out.display()
     )
-}
-
-fn spawn(cfg: &Path) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_mocapd"))
-        .args(["run", "--config", &cfg.display().to_string()])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("mocapd runs")
-}
-
-fn signal(child: &Child, sig: &str) {
-    let ok = Command::new("kill")
-        .args([&format!("-{sig}"), &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill -{sig}");
-}
-
-fn lines(p: &Path) -> Vec<serde_json::Value> {
-    let text = std::fs::read_to_string(p).unwrap_or_default();
-    assert!(text.is_empty() || text.ends_with('\n'), "last line cut");
-    text.lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
-        .collect()
-}
-
-fn wait_lines(p: &Path, n: usize) {
-    let start = Instant::now();
-    while std::fs::read_to_string(p).map_or(0, |t| t.lines().count()) < n {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no {n} lines in {}",
-            p.display()
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-fn stderr_of(mut child: Child) -> String {
-    let mut s = String::new();
-    child.stderr.take().unwrap().read_to_string(&mut s).unwrap();
-    s
 }
 
 #[test]

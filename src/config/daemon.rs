@@ -72,8 +72,8 @@ impl Default for PipelineConfig {
 #[serde(deny_unknown_fields)]
 pub struct SinksConfig {
     pub jsonl: Option<JsonlSinkConfig>,
+    pub mqtt: Option<super::mqtt::MqttSinkConfig>,
     /// Named by interfaces.md; not part of this build yet (refused clearly).
-    pub mqtt: Option<toml::Value>,
     pub uart: Option<toml::Value>,
     pub can: Option<toml::Value>,
 }
@@ -136,7 +136,7 @@ impl PipelineConfig {
 impl SinksConfig {
     /// How many sinks are configured.
     pub fn count(&self) -> usize {
-        usize::from(self.jsonl.is_some())
+        usize::from(self.jsonl.is_some()) + usize::from(self.mqtt.is_some())
     }
 
     pub(super) fn validate_into(&self, p: &mut Vec<String>) {
@@ -145,11 +145,10 @@ impl SinksConfig {
                 p.push("sinks.jsonl.path must name a file, or \"-\" for stdout".into());
             }
         }
-        for (name, v) in [
-            ("mqtt", &self.mqtt),
-            ("uart", &self.uart),
-            ("can", &self.can),
-        ] {
+        if let Some(m) = &self.mqtt {
+            m.validate_into(p);
+        }
+        for (name, v) in [("uart", &self.uart), ("can", &self.can)] {
             if v.is_some() {
                 p.push(format!(
                     "sinks.{name}: the {} sink is not part of this build yet (use [sinks.jsonl])",

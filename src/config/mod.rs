@@ -8,8 +8,10 @@
 //! once instead of stopping at the first.
 
 pub mod daemon;
+pub mod mqtt;
 
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
+pub use mqtt::{BrokerUrl, MqttSinkConfig};
 use serde::Deserialize;
 use std::path::Path;
 

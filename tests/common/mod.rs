@@ -1,5 +1,7 @@
 //! Shared by the integration tests: running the `mocapd` binary.
 
+pub mod daemon;
+
 use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
