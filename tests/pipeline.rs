@@ -6,10 +6,11 @@ use mocapd::config::Config;
 use mocapd::detect::{DetectError, PersonDetector, Timing};
 use mocapd::formats::DetPerson;
 use mocapd::pipeline::{Carry, Parts, Pipeline};
+use mocapd::sim::{generate, Scenario};
 use mocapd::sink::{Delivery, Output, Sink, SinkError};
 use mocapd::source::{Frame, FrameSource, SourceError};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// `n` grey 32x24 frames at `fps`.
@@ -17,6 +18,7 @@ struct Synthetic {
     n: u64,
     fps: f64,
     next: u64,
+    size: (u32, u32),
 }
 
 impl FrameSource for Synthetic {
@@ -26,8 +28,8 @@ impl FrameSource for Synthetic {
         }
         f.index = self.next;
         f.t = self.next as f64 / self.fps;
-        (f.width, f.height) = (32, 24);
-        f.rgb.resize(32 * 24 * 3, 128);
+        (f.width, f.height) = self.size;
+        f.rgb.resize((self.size.0 * self.size.1 * 3) as usize, 128);
         self.next += 1;
         Ok(true)
     }
@@ -45,11 +47,45 @@ impl PersonDetector for Slow {
     }
 }
 
+/// Replays a simulated scene's detections by frame index.
+struct Replay {
+    frames: Vec<Vec<DetPerson>>,
+}
+
+impl PersonDetector for Replay {
+    fn detect(&mut self, f: &Frame, out: &mut Vec<DetPerson>) -> Result<Timing, DetectError> {
+        out.extend_from_slice(&self.frames[f.index as usize]);
+        Ok(Timing::default())
+    }
+}
+
 /// Counts what it is given, taking `delay` per frame.
 struct Counting {
     delay: Duration,
     frames: Arc<AtomicU64>,
     last_frame: Arc<AtomicU64>,
+}
+
+/// Records every event it is given, taking `delay` per frame.
+struct Recording {
+    delay: Duration,
+    events: Arc<Mutex<Vec<(String, u32, u64)>>>,
+}
+
+impl Sink for Recording {
+    fn name(&self) -> &'static str {
+        "recording"
+    }
+    fn write(&mut self, out: &Output) -> Result<Delivery, SinkError> {
+        std::thread::sleep(self.delay);
+        let mut v = self.events.lock().unwrap();
+        v.extend(
+            out.events
+                .iter()
+                .map(|e| (e.event.to_string(), e.id, e.frame)),
+        );
+        Ok(Delivery::Sent)
+    }
 }
 
 impl Sink for Counting {
@@ -86,7 +122,12 @@ fn run(
     let frames = Arc::new(AtomicU64::new(0));
     let last = Arc::new(AtomicU64::new(0));
     let parts = Parts {
-        source: Box::new(Synthetic { n, fps, next: 0 }),
+        source: Box::new(Synthetic {
+            n,
+            fps,
+            next: 0,
+            size: (32, 24),
+        }),
         reopen: Box::new(|| {
             Err(SourceError::BadData {
                 uri: "synthetic".into(),
@@ -166,4 +207,71 @@ fn a_slow_detector_drops_at_capture_keeping_the_newest() {
         last >= n - 3,
         "the last frames are processed, not stale ones: {last}"
     );
+}
+
+#[test]
+fn a_slow_sink_drops_frames_but_never_their_events() {
+    // The walk scene: five people entering and leaving. One sink keeps up,
+    // the other (15 ms a frame, queue of 2) drops most frames; both must
+    // see the same entered/left events, in the same order.
+    let scene = generate(Scenario::Walk, 1, 1.0);
+    let text = format!(
+        "{}[source]\nuri = \"y4m:unused\"\npace = \"fast\"\n\
+         [pipeline]\nstats_interval_s = 3600\nsink_queue = 2\n[sinks.jsonl]\npath = \"-\"\n",
+        scene.camera_toml
+    );
+    let cfg = Config::from_toml(&text, "test.toml").unwrap();
+    let n = scene.detections.len() as u64;
+    let (fast, slow) = (Arc::new(Mutex::new(vec![])), Arc::new(Mutex::new(vec![])));
+    let parts = Parts {
+        source: Box::new(Synthetic {
+            n,
+            fps: scene.fps,
+            next: 0,
+            size: (640, 480),
+        }),
+        reopen: Box::new(|| {
+            Err(SourceError::BadData {
+                uri: "synthetic".into(),
+                message: "no reopen".into(),
+            })
+        }),
+        live: false,
+        detector: Box::new(Replay {
+            frames: scene.detections.iter().map(|d| d.persons.clone()).collect(),
+        }),
+        sinks: vec![
+            Box::new(Recording {
+                delay: Duration::ZERO,
+                events: fast.clone(),
+            }),
+            Box::new(Recording {
+                delay: Duration::from_millis(15),
+                events: slow.clone(),
+            }),
+        ],
+    };
+    let p = Pipeline::start(&cfg, parts, Carry::default());
+    let start = Instant::now();
+    while !p.is_finished() {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "pipeline did not finish"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let ended = p.stop();
+    ended.result.expect("a clean end of stream");
+    let (fast, slow) = (fast.lock().unwrap().clone(), slow.lock().unwrap().clone());
+    assert!(
+        ended.stats.sinks[1].dropped > n / 4,
+        "{:?}",
+        ended.stats.sinks
+    );
+    assert_eq!(ended.stats.sinks[0].dropped, 0, "{:?}", ended.stats.sinks);
+    assert!(
+        fast.iter().filter(|e| e.0 == "entered").count() >= 4,
+        "{fast:?}"
+    );
+    assert_eq!(slow, fast);
 }

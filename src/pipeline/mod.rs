@@ -363,16 +363,22 @@ fn sink_loop(
                 tracing::error!("{e}");
                 if e.fatal {
                     *fatal.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
-                    q.recycle(out);
+                    recycle(q, out);
                     break;
                 }
             }
         }
-        q.recycle(out);
+        recycle(q, out);
     }
     if let Err(e) = sink.finish() {
         tracing::error!("{e}");
     }
+}
+
+/// Gives an entry back to its queue with no events (the worker appends).
+fn recycle(q: &DropQueue<Output>, mut out: Output) {
+    out.events.clear();
+    q.recycle(out);
 }
 
 /// The signals the daemon reacts to, as flags.

@@ -46,6 +46,18 @@ impl<T> DropQueue<T> {
     /// Appends an entry filled by `fill`; if the queue is full the oldest
     /// entry is dropped (returns true). A closed queue takes nothing.
     pub fn push(&self, fill: impl FnOnce(&mut T)) -> bool {
+        self.push_carrying(fill, |_, _| {})
+    }
+
+    /// `push`, where a dropped entry first hands what must not be lost (the
+    /// entered/left events of a frame) to the entries still queued:
+    /// `carry(dropped, queued oldest first)`. What it leaves in the dropped
+    /// entry is still there when `fill` refills it.
+    pub fn push_carrying(
+        &self,
+        fill: impl FnOnce(&mut T),
+        carry: impl FnOnce(&mut T, std::collections::vec_deque::IterMut<'_, T>),
+    ) -> bool {
         let mut s = self.lock();
         if s.closed {
             return false;
@@ -54,16 +66,40 @@ impl<T> DropQueue<T> {
         let mut entry = if s.queued.len() >= self.capacity || s.free.is_empty() {
             dropped = true;
             s.dropped += 1;
-            s.queued.pop_front()
+            let mut old = s
+                .queued
+                .pop_front()
+                .expect("a full queue has an oldest entry");
+            carry(&mut old, s.queued.iter_mut());
+            old
         } else {
-            s.free.pop()
-        }
-        .expect("a full queue has an oldest entry");
+            s.free
+                .pop()
+                .expect("a queue that is not full has a free entry")
+        };
         fill(&mut entry);
         s.queued.push_back(entry);
         drop(s);
         self.cv.notify_one();
         dropped
+    }
+
+    /// Appends an entry filled by `fill` only if there is room (returns
+    /// false, dropping nothing, when full or closed): for what can wait for
+    /// the next period, like a stats snapshot.
+    pub fn try_push(&self, fill: impl FnOnce(&mut T)) -> bool {
+        let mut s = self.lock();
+        if s.closed || s.queued.len() >= self.capacity {
+            return false;
+        }
+        let Some(mut entry) = s.free.pop() else {
+            return false;
+        };
+        fill(&mut entry);
+        s.queued.push_back(entry);
+        drop(s);
+        self.cv.notify_one();
+        true
     }
 
     /// The oldest entry, waiting at most `timeout`; None if there is none
@@ -145,5 +181,37 @@ mod tests {
         assert!(!q.push(|e| *e = 4), "closed");
         assert_eq!(q.pop(Duration::ZERO), Some(3));
         assert!(q.is_drained());
+    }
+
+    #[test]
+    fn a_dropped_entry_carries_to_the_next_and_try_push_never_drops() {
+        // Entries: (frame, events of that frame).
+        let q = DropQueue::new(2, || (0u32, Vec::<u32>::new()));
+        let push = |frame: u32, events: &[u32]| {
+            q.push_carrying(
+                |e| {
+                    e.0 = frame;
+                    e.1.extend_from_slice(events);
+                },
+                |old, mut rest| {
+                    if let Some(next) = rest.next() {
+                        let moved: Vec<u32> = old.1.drain(..).collect();
+                        next.1.splice(0..0, moved);
+                    }
+                },
+            )
+        };
+        push(1, &[10]);
+        push(2, &[20]);
+        assert!(!q.try_push(|e| e.0 = 99), "full: try_push drops nothing");
+        assert!(push(3, &[30]), "frame 1 dropped");
+        let a = q.pop(Duration::ZERO).unwrap();
+        let b = q.pop(Duration::ZERO).unwrap();
+        assert_eq!((a.clone(), b.clone()), ((2, vec![10, 20]), (3, vec![30])));
+        for mut e in [a, b] {
+            e.1.clear();
+            q.recycle(e);
+        }
+        assert!(q.try_push(|e| e.0 = 99));
     }
 }

@@ -64,15 +64,20 @@ impl Worker {
         let t2 = Instant::now();
         let (poses, events) = (self.stage.poses(), self.stage.events());
         for (i, q) in self.queues.iter().enumerate() {
-            let dropped = q.push(|o| {
-                o.kind = Kind::Poses;
-                o.poses.copy_from(poses);
-                o.events.clear();
-                o.events
-                    .extend(events.iter().map(|e| TimedEvent::new(e, f.t, f.index)));
-                o.captured = c.at;
-                o.stats = None;
-            });
+            // Entries come with no events (the sink clears them before it
+            // recycles one); a dropped frame's events move on to the next
+            // queued frame, so an entered/left is never lost with its frame.
+            let dropped = q.push_carrying(
+                |o| {
+                    o.kind = Kind::Poses;
+                    o.poses.copy_from(poses);
+                    o.events
+                        .extend(events.iter().map(|e| TimedEvent::new(e, f.t, f.index)));
+                    o.captured = c.at;
+                    o.stats = None;
+                },
+                carry_events,
+            );
             if dropped {
                 self.stats.sink(i).dropped.fetch_add(1, Ordering::Relaxed);
             }
@@ -86,17 +91,28 @@ impl Worker {
         Ok(())
     }
 
-    /// Hands every sink a stats snapshot.
+    /// Hands every sink with room in its queue a stats snapshot.
     pub fn publish_stats(&self, snap: &Snapshot) {
-        for (i, q) in self.queues.iter().enumerate() {
-            let dropped = q.push(|o| {
+        for q in &self.queues {
+            // A sink that is behind skips this snapshot; the next has the
+            // running totals.
+            q.try_push(|o| {
                 o.kind = Kind::Stats;
                 o.stats = Some(snap.clone());
                 o.captured = Instant::now();
             });
-            if dropped {
-                self.stats.sink(i).dropped.fetch_add(1, Ordering::Relaxed);
-            }
         }
+    }
+}
+
+/// Moves a dropped frame's events to the front of the next queued frame
+/// (stats entries carry none); with no frame queued they stay in the
+/// dropped entry, which `fill` appends the new frame's events to.
+fn carry_events(old: &mut Output, rest: std::collections::vec_deque::IterMut<'_, Output>) {
+    if old.events.is_empty() {
+        return;
+    }
+    if let Some(next) = rest.into_iter().find(|o| o.kind == Kind::Poses) {
+        next.events.splice(0..0, old.events.drain(..));
     }
 }
