@@ -75,7 +75,7 @@ pub struct SinksConfig {
     /// Named by interfaces.md; not part of this build yet (refused clearly).
     pub mqtt: Option<toml::Value>,
     pub uart: Option<toml::Value>,
-    pub can: Option<toml::Value>,
+    pub can: Option<super::CanSinkConfig>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -136,20 +136,20 @@ impl PipelineConfig {
 impl SinksConfig {
     /// How many sinks are configured.
     pub fn count(&self) -> usize {
-        usize::from(self.jsonl.is_some())
+        usize::from(self.jsonl.is_some()) + usize::from(self.can.is_some())
     }
 
-    pub(super) fn validate_into(&self, p: &mut Vec<String>) {
+    /// `max_persons` is `tracking.max_persons` (the CAN sink's worst case).
+    pub(super) fn validate_into(&self, p: &mut Vec<String>, max_persons: usize) {
         if let Some(j) = &self.jsonl {
             if j.path.is_empty() {
                 p.push("sinks.jsonl.path must name a file, or \"-\" for stdout".into());
             }
         }
-        for (name, v) in [
-            ("mqtt", &self.mqtt),
-            ("uart", &self.uart),
-            ("can", &self.can),
-        ] {
+        if let Some(c) = &self.can {
+            c.validate_into(p, max_persons);
+        }
+        for (name, v) in [("mqtt", &self.mqtt), ("uart", &self.uart)] {
             if v.is_some() {
                 p.push(format!(
                     "sinks.{name}: the {} sink is not part of this build yet (use [sinks.jsonl])",

@@ -7,8 +7,10 @@
 //! cross-field rules) are separate so `check-config` can list every problem at
 //! once instead of stopping at the first.
 
+pub mod can;
 pub mod daemon;
 
+pub use can::CanSinkConfig;
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
 use serde::Deserialize;
 use std::path::Path;
@@ -386,7 +388,7 @@ impl Config {
             s.validate_into(&mut p);
         }
         self.pipeline.validate_into(&mut p);
-        self.sinks.validate_into(&mut p);
+        self.sinks.validate_into(&mut p, t.max_persons);
 
         let f = &self.fit;
         range_u(&mut p, "fit.iterations", f.iterations, 1, MAX_ITERATIONS);

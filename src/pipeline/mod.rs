@@ -19,7 +19,7 @@ pub mod worker;
 use crate::config::{Config, Pace};
 use crate::detect::{Detector, PersonDetector};
 use crate::error::Error;
-use crate::sink::{jsonl::JsonlSink, Delivery, Kind, Output, Sink, SinkError};
+use crate::sink::{can::CanSink, jsonl::JsonlSink, Delivery, Kind, Output, Sink, SinkError};
 use crate::source::{self, v4l2, FrameSource, SourceError};
 use crate::stage::Stage;
 use capture::{Capture, Numbering, Opener};
@@ -92,6 +92,9 @@ pub fn build(cfg: &Config, append: bool) -> Result<Parts, Error> {
     let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
     if let Some(j) = &cfg.sinks.jsonl {
         sinks.push(Box::new(JsonlSink::open(j, append)?));
+    }
+    if let Some(c) = &cfg.sinks.can {
+        sinks.push(Box::new(CanSink::open(c, append)?));
     }
     Ok(Parts {
         source,

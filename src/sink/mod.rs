@@ -5,6 +5,7 @@
 //! entered/left events, or a stats snapshot) and the `Sink` trait; `jsonl`
 //! is the JSON-lines sink.
 
+pub mod can;
 pub mod jsonl;
 
 use crate::formats::PoseFrame;
