@@ -16,10 +16,11 @@ pub fn classic_bits(n: u32) -> u32 {
 /// CAN FD, 11-bit id, bit-rate switch on, `n` data bytes: the bits at the
 /// nominal (arbitration) rate and at the data rate, worst-case stuffed.
 ///
-/// Nominal: SOF, id 11, RRS, IDE, FDF, res, BRS (17) + floor((17 - 1) / 4)
-/// = 4 stuff bits + CRC delimiter, ACK, ACK delimiter, EOF 7, IFS 3 (13):
-/// 34 bits. Data: ESI, DLC 4, 8n data + floor((5 + 8n - 1) / 4) stuff bits
-/// + stuff count 4 + CRC (17 bits up to 16 bytes, 21 above) + its fixed
+/// Nominal: SOF, id 11, RRS, IDE, FDF, res, BRS (17 bits), their worst
+/// case floor((17 - 1) / 4) = 4 stuff bits, and CRC delimiter, ACK, ACK
+/// delimiter, EOF 7, IFS 3 (13 bits): 34 bits. Data: ESI, DLC 4 and 8n data
+/// bits, their worst case floor((5 + 8n - 1) / 4) stuff bits, the stuff
+/// count (4), the CRC (17 bits up to 16 bytes, 21 above) and its fixed
 /// stuff bits (6, or 7 with CRC-21).
 pub fn fd_bits(n: u32) -> (u32, u32) {
     let (crc, fixed) = if n <= 16 { (17, 6) } else { (21, 7) };
