@@ -7,9 +7,11 @@
 //! cross-field rules) are separate so `check-config` can list every problem at
 //! once instead of stopping at the first.
 
+pub mod can;
 pub mod daemon;
 pub mod mqtt;
 
+pub use can::CanSinkConfig;
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
 pub use mqtt::{BrokerUrl, MqttSinkConfig};
 use serde::Deserialize;
@@ -388,7 +390,7 @@ impl Config {
             s.validate_into(&mut p);
         }
         self.pipeline.validate_into(&mut p);
-        self.sinks.validate_into(&mut p);
+        self.sinks.validate_into(&mut p, t.max_persons);
 
         let f = &self.fit;
         range_u(&mut p, "fit.iterations", f.iterations, 1, MAX_ITERATIONS);

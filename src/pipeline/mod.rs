@@ -19,7 +19,9 @@ pub mod worker;
 use crate::config::{Config, Pace};
 use crate::detect::{Detector, PersonDetector};
 use crate::error::Error;
-use crate::sink::{jsonl::JsonlSink, mqtt::MqttSink, Delivery, Kind, Output, Sink, SinkError};
+use crate::sink::{
+    can::CanSink, jsonl::JsonlSink, mqtt::MqttSink, Delivery, Kind, Output, Sink, SinkError,
+};
 use crate::source::{self, v4l2, FrameSource, SourceError};
 use crate::stage::Stage;
 use capture::{Capture, Numbering, Opener};
@@ -95,6 +97,9 @@ pub fn build(cfg: &Config, append: bool) -> Result<Parts, Error> {
     }
     if let Some(m) = &cfg.sinks.mqtt {
         sinks.push(Box::new(MqttSink::open(m)?));
+    }
+    if let Some(c) = &cfg.sinks.can {
+        sinks.push(Box::new(CanSink::open(c, append)?));
     }
     Ok(Parts {
         source,
