@@ -74,7 +74,7 @@ pub struct SinksConfig {
     pub jsonl: Option<JsonlSinkConfig>,
     /// Named by interfaces.md; not part of this build yet (refused clearly).
     pub mqtt: Option<toml::Value>,
-    pub uart: Option<toml::Value>,
+    pub uart: Option<super::UartSinkConfig>,
     pub can: Option<toml::Value>,
 }
 
@@ -136,20 +136,21 @@ impl PipelineConfig {
 impl SinksConfig {
     /// How many sinks are configured.
     pub fn count(&self) -> usize {
-        usize::from(self.jsonl.is_some())
+        usize::from(self.jsonl.is_some()) + usize::from(self.uart.is_some())
     }
 
-    pub(super) fn validate_into(&self, p: &mut Vec<String>) {
+    /// `max_persons` (`tracking.max_persons`) sets the worst case a sink's
+    /// link must carry.
+    pub(super) fn validate_into(&self, p: &mut Vec<String>, max_persons: usize) {
         if let Some(j) = &self.jsonl {
             if j.path.is_empty() {
                 p.push("sinks.jsonl.path must name a file, or \"-\" for stdout".into());
             }
         }
-        for (name, v) in [
-            ("mqtt", &self.mqtt),
-            ("uart", &self.uart),
-            ("can", &self.can),
-        ] {
+        if let Some(u) = &self.uart {
+            u.validate_into(p, max_persons);
+        }
+        for (name, v) in [("mqtt", &self.mqtt), ("can", &self.can)] {
             if v.is_some() {
                 p.push(format!(
                     "sinks.{name}: the {} sink is not part of this build yet (use [sinks.jsonl])",

@@ -8,10 +8,12 @@
 //! once instead of stopping at the first.
 
 pub mod daemon;
+pub mod uart;
 
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
 use serde::Deserialize;
 use std::path::Path;
+pub use uart::{UartMode, UartSinkConfig};
 
 /// Why a config could not be used. Each problem names its key path.
 #[derive(Debug, thiserror::Error)]
@@ -386,7 +388,7 @@ impl Config {
             s.validate_into(&mut p);
         }
         self.pipeline.validate_into(&mut p);
-        self.sinks.validate_into(&mut p);
+        self.sinks.validate_into(&mut p, t.max_persons);
 
         let f = &self.fit;
         range_u(&mut p, "fit.iterations", f.iterations, 1, MAX_ITERATIONS);

@@ -93,6 +93,10 @@ pub fn build(cfg: &Config, append: bool) -> Result<Parts, Error> {
     if let Some(j) = &cfg.sinks.jsonl {
         sinks.push(Box::new(JsonlSink::open(j, append)?));
     }
+    if let Some(u) = &cfg.sinks.uart {
+        let max_persons = cfg.tracking.max_persons;
+        sinks.push(Box::new(crate::sink::uart::UartSink::open(u, max_persons)));
+    }
     Ok(Parts {
         source,
         reopen,

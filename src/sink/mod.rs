@@ -6,6 +6,7 @@
 //! is the JSON-lines sink.
 
 pub mod jsonl;
+pub mod uart;
 
 use crate::formats::PoseFrame;
 use crate::pipeline::stats::Snapshot;
