@@ -126,13 +126,14 @@ def main():
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+    port = serial.Serial(a.port, a.baud, timeout=0.2)
+    # Created once the port is open: a test waits for the file to exist.
     out = open(a.out, "w")
 
     def emit(rec):
         out.write(json.dumps(rec) + "\n")
         out.flush()
 
-    port = serial.Serial(a.port, a.baud, timeout=0.2)
     sys.stderr.write("uart_decode: reading %s\n" % a.port)
     sys.stderr.flush()
     buf = bytearray()
