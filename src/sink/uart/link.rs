@@ -235,3 +235,113 @@ impl Link {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    /// A device taking at most `room` bytes, then WouldBlock; `gone` makes
+    /// every write fail as an unplugged adapter does (EIO).
+    #[derive(Default)]
+    struct Fake {
+        wire: Vec<u8>,
+        room: usize,
+        gone: bool,
+    }
+
+    struct Dev(Arc<Mutex<Fake>>);
+
+    impl Device for Dev {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            let mut f = self.0.lock().unwrap();
+            if f.gone {
+                return Err(io::Error::from_raw_os_error(libc::EIO));
+            }
+            let n = buf.len().min(f.room);
+            if n == 0 {
+                return Err(io::ErrorKind::WouldBlock.into());
+            }
+            f.room -= n;
+            f.wire.extend_from_slice(&buf[..n]);
+            Ok(n)
+        }
+        fn queued(&self) -> usize {
+            0
+        }
+    }
+
+    fn link(fake: &Arc<Mutex<Fake>>, opens: &Arc<Mutex<u32>>) -> Link {
+        let (fake, opens) = (fake.clone(), opens.clone());
+        let open: Opener = Box::new(move || {
+            *opens.lock().unwrap() += 1;
+            if fake.lock().unwrap().gone {
+                return Err(io::ErrorKind::NotFound.into());
+            }
+            Ok(Box::new(Dev(fake.clone())) as Box<dyn Device>)
+        });
+        Link::new("/dev/fake".into(), open, Duration::from_millis(5), 0)
+    }
+
+    #[test]
+    fn a_full_buffer_cuts_a_frame_and_the_next_one_resynchronises() {
+        let fake = Arc::new(Mutex::new(Fake {
+            room: 1 + 4 + 2,
+            ..Fake::default()
+        }));
+        let opens = Arc::new(Mutex::new(0));
+        let mut l = link(&fake, &opens);
+        assert!(l.ensure_open(Instant::now()));
+        // Opening makes the link dirty: the first frame starts with 0x00.
+        assert_eq!(l.send(&[1, 2, 3, 0]), Wrote::All);
+        assert_eq!(l.send(&[4, 5, 6, 0]), Wrote::Short, "2 of 4 bytes fit");
+        assert_eq!(l.send(&[7, 0]), Wrote::Short, "no room at all");
+        fake.lock().unwrap().room = 100;
+        assert_eq!(l.send(&[8, 9, 0]), Wrote::All);
+        assert_eq!(l.send(&[10, 0]), Wrote::All);
+        // The cut frame [4, 5] ends at the resync 0x00; the reader drops it.
+        assert_eq!(
+            fake.lock().unwrap().wire,
+            [0, 1, 2, 3, 0, 4, 5, 0, 8, 9, 0, 10, 0]
+        );
+    }
+
+    #[test]
+    fn a_lost_device_is_reopened_with_backoff() {
+        let fake = Arc::new(Mutex::new(Fake {
+            room: 1000,
+            gone: true,
+            ..Fake::default()
+        }));
+        let opens = Arc::new(Mutex::new(0));
+        let mut l = link(&fake, &opens);
+        let t0 = Instant::now();
+        let ms = |n| t0 + Duration::from_millis(n);
+        assert!(!l.ensure_open(t0), "absent at start");
+        assert_eq!(l.send(&[1, 0]), Wrote::Closed);
+        // Retries at 0.5 s, then 1 s later, then 2 s later.
+        for (at, tries) in [
+            (400, 1),
+            (500, 2),
+            (1400, 2),
+            (1500, 3),
+            (3400, 3),
+            (3500, 4),
+        ] {
+            assert!(!l.ensure_open(ms(at)));
+            assert_eq!(*opens.lock().unwrap(), tries, "at {at} ms");
+        }
+        fake.lock().unwrap().gone = false;
+        assert!(l.ensure_open(ms(7500)), "back");
+        assert_eq!(l.send(&[2, 0]), Wrote::All);
+        fake.lock().unwrap().gone = true;
+        assert_eq!(l.send(&[3, 0]), Wrote::Lost);
+        assert!(!l.is_open());
+        // The backoff starts again at 0.5 s after a loss.
+        fake.lock().unwrap().gone = false;
+        let later = Instant::now() + Duration::from_millis(600);
+        assert!(l.ensure_open(later));
+        assert_eq!(l.send(&[4, 0]), Wrote::All);
+        assert_eq!(fake.lock().unwrap().wire, [0, 2, 0, 0, 4, 0]);
+    }
+}
