@@ -73,8 +73,7 @@ impl Default for PipelineConfig {
 pub struct SinksConfig {
     pub jsonl: Option<JsonlSinkConfig>,
     pub mqtt: Option<super::mqtt::MqttSinkConfig>,
-    /// Named by interfaces.md; not part of this build yet (refused clearly).
-    pub uart: Option<toml::Value>,
+    pub uart: Option<super::UartSinkConfig>,
     pub can: Option<super::CanSinkConfig>,
 }
 
@@ -138,10 +137,12 @@ impl SinksConfig {
     pub fn count(&self) -> usize {
         usize::from(self.jsonl.is_some())
             + usize::from(self.mqtt.is_some())
+            + usize::from(self.uart.is_some())
             + usize::from(self.can.is_some())
     }
 
-    /// `max_persons` is `tracking.max_persons` (the CAN sink's worst case).
+    /// `max_persons` (`tracking.max_persons`) sets the worst case a sink's
+    /// link must carry.
     pub(super) fn validate_into(&self, p: &mut Vec<String>, max_persons: usize) {
         if let Some(j) = &self.jsonl {
             if j.path.is_empty() {
@@ -151,16 +152,11 @@ impl SinksConfig {
         if let Some(m) = &self.mqtt {
             m.validate_into(p);
         }
+        if let Some(u) = &self.uart {
+            u.validate_into(p, max_persons);
+        }
         if let Some(c) = &self.can {
             c.validate_into(p, max_persons);
-        }
-        for (name, v) in [("uart", &self.uart)] {
-            if v.is_some() {
-                p.push(format!(
-                    "sinks.{name}: the {} sink is not part of this build yet (use [sinks.jsonl])",
-                    name.to_uppercase()
-                ));
-            }
         }
     }
 }

@@ -10,12 +10,14 @@
 pub mod can;
 pub mod daemon;
 pub mod mqtt;
+pub mod uart;
 
 pub use can::CanSinkConfig;
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
 pub use mqtt::{BrokerUrl, MqttSinkConfig};
 use serde::Deserialize;
 use std::path::Path;
+pub use uart::{UartMode, UartSinkConfig};
 
 /// Why a config could not be used. Each problem names its key path.
 #[derive(Debug, thiserror::Error)]

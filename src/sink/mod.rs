@@ -8,6 +8,7 @@
 pub mod can;
 pub mod jsonl;
 pub mod mqtt;
+pub mod uart;
 
 use crate::formats::PoseFrame;
 use crate::pipeline::stats::Snapshot;
