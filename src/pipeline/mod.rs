@@ -98,12 +98,12 @@ pub fn build(cfg: &Config, append: bool) -> Result<Parts, Error> {
     if let Some(m) = &cfg.sinks.mqtt {
         sinks.push(Box::new(MqttSink::open(m)?));
     }
-    if let Some(c) = &cfg.sinks.can {
-        sinks.push(Box::new(CanSink::open(c, append)?));
-    }
     if let Some(u) = &cfg.sinks.uart {
         let max_persons = cfg.tracking.max_persons;
         sinks.push(Box::new(crate::sink::uart::UartSink::open(u, max_persons)));
+    }
+    if let Some(c) = &cfg.sinks.can {
+        sinks.push(Box::new(CanSink::open(c, append)?));
     }
     Ok(Parts {
         source,
