@@ -235,3 +235,59 @@ fn config_errors_name_the_key() {
         .unwrap_or_else(|| panic!("sinks.can.log named in: {err}"));
     assert!(line.contains(&bad.display().to_string()), "{line}");
 }
+
+#[test]
+fn a_sink_failing_mid_run_stops_alone_and_the_can_log_stays_complete() {
+    let d = dir("full");
+    let (cfg, log) = (d.join("run.toml"), d.join("can.log"));
+    // /dev/full opens fine and fails the first write: a disk filling up.
+    let can = format!("log = \"{}\"\nfd = true\nmax_hz = 30", log.display());
+    std::fs::write(&cfg, config(Path::new("/dev/full"), &can)).unwrap();
+    let (ok, err) = run(&cfg);
+    assert!(
+        ok,
+        "the CAN sink still runs, so the clip plays to its end: {err}"
+    );
+    let failed: Vec<&str> = err.lines().filter(|l| l.contains("sink jsonl")).collect();
+    assert_eq!(failed.len(), 1, "one line for the failure: {err}");
+    assert!(
+        failed[0].contains("ERROR")
+            && failed[0].contains("/dev/full")
+            && failed[0].contains("this sink is stopped, the 1 other(s) keep running"),
+        "{err}"
+    );
+    let n = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .filter(|l| l.contains(" 300##"))
+        .count() as u64;
+    let written = can_stat(&err, "written");
+    assert!(
+        n > written,
+        "a Status frame per cycle, Stopping too: {n}, {err}"
+    );
+    if can_stat(&err, "dropped") == 0 {
+        assert_eq!(
+            written, 120,
+            "every frame of the clip reached the CAN log: {err}"
+        );
+    }
+    let last = err.lines().rev().find(|l| l.contains("stats: in")).unwrap();
+    assert!(
+        last.contains("jsonl 0 written 0 dropped 1 errors (stopped)"),
+        "{last}"
+    );
+
+    // With no other sink left, the daemon stops and says why.
+    std::fs::write(
+        &cfg,
+        config(Path::new("/dev/full"), "").replace("[sinks.can]\n", ""),
+    )
+    .unwrap();
+    let (ok, err) = run(&cfg);
+    assert!(!ok, "{err}");
+    assert!(
+        err.contains("/dev/full") && err.contains("that was the last sink, so the pipeline stops"),
+        "{err}"
+    );
+}

@@ -118,7 +118,7 @@ pub struct Pipeline {
     stop: Arc<AtomicBool>,
     slot: Arc<Slot>,
     stats: Arc<Stats>,
-    fatal: Arc<Mutex<Option<SinkError>>>,
+    health: Arc<SinkHealth>,
     capture: JoinHandle<Result<(), SourceError>>,
     worker: JoinHandle<Result<WorkerEnd, Error>>,
     sinks: Vec<JoinHandle<()>>,
@@ -161,7 +161,7 @@ impl Pipeline {
             Policy::Overwrite
         };
         let slot = Arc::new(Slot::new(policy));
-        let fatal = Arc::new(Mutex::new(None));
+        let health = Arc::new(SinkHealth::new(parts.sinks.len()));
         let max_persons = cfg.tracking.max_persons;
         let queues: Vec<Arc<DropQueue<Output>>> = (0..parts.sinks.len())
             .map(|_| {
@@ -172,10 +172,10 @@ impl Pipeline {
             .collect();
         let sinks = (parts.sinks.into_iter().zip(&queues).enumerate())
             .map(|(i, (sink, q))| {
-                let (q, stats, fatal) = (q.clone(), stats.clone(), fatal.clone());
+                let (q, stats, health) = (q.clone(), stats.clone(), health.clone());
                 std::thread::Builder::new()
                     .name(format!("sink-{}", sink.name()))
-                    .spawn(move || sink_loop(sink, &q, &stats, i, &fatal))
+                    .spawn(move || sink_loop(sink, &q, &stats, i, &health))
                     .expect("spawning a sink thread")
             })
             .collect();
@@ -204,16 +204,16 @@ impl Pipeline {
             (cfg.camera.width, cfg.camera.height),
         );
         let interval = Duration::from_secs_f64(cfg.pipeline.stats_interval_s);
-        let (slot2, stop2, fatal2) = (slot.clone(), stop.clone(), fatal.clone());
+        let (slot2, stop2, health2) = (slot.clone(), stop.clone(), health.clone());
         let worker = std::thread::Builder::new()
             .name("worker".into())
-            .spawn(move || worker_loop(w, &slot2, &stop2, &fatal2, interval))
+            .spawn(move || worker_loop(w, &slot2, &stop2, &health2, interval))
             .expect("spawning the worker thread");
         Pipeline {
             stop,
             slot,
             stats,
-            fatal,
+            health,
             capture,
             worker,
             sinks,
@@ -257,7 +257,7 @@ impl Pipeline {
             t_base,
             ids_allocated: end.ids,
         };
-        let sink_fatal = self.fatal.lock().unwrap_or_else(|e| e.into_inner()).take();
+        let sink_fatal = self.health.all_failed();
         let result = match (capture, worker, sink_fatal) {
             (Some(Err(e)), _, _) => Err(e.into()),
             (_, Some(Err(e)), _) => Err(e),
@@ -290,7 +290,7 @@ fn worker_loop(
     mut w: Worker,
     slot: &Slot,
     stop: &AtomicBool,
-    fatal: &Mutex<Option<SinkError>>,
+    health: &SinkHealth,
     interval: Duration,
 ) -> Result<WorkerEnd, Error> {
     let mut cur = Captured::default();
@@ -317,7 +317,7 @@ fn worker_loop(
             tracing::info!("stats: {}", snap.line());
             w.publish_stats(&snap);
         }
-        if fatal.lock().unwrap_or_else(|e| e.into_inner()).is_some() {
+        if health.all_failed().is_some() {
             slot.close();
             break Ok(());
         }
@@ -337,7 +337,7 @@ fn sink_loop(
     q: &DropQueue<Output>,
     stats: &Stats,
     i: usize,
-    fatal: &Mutex<Option<SinkError>>,
+    health: &SinkHealth,
 ) {
     let counters = stats.sink(i);
     loop {
@@ -369,18 +369,59 @@ fn sink_loop(
             Ok(Delivery::Sent) => {}
             Err(e) => {
                 counters.errors.fetch_add(1, Ordering::Relaxed);
-                tracing::error!("{e}");
                 if e.fatal {
-                    *fatal.lock().unwrap_or_else(|e| e.into_inner()) = Some(e);
+                    // This sink is done; the others go on (its queue is
+                    // closed, so nothing piles up for it).
+                    q.close();
                     recycle(q, out);
+                    counters.stopped.store(true, Ordering::Relaxed);
+                    health.failed(e);
                     break;
                 }
+                tracing::error!("{e}");
             }
         }
         recycle(q, out);
     }
     if let Err(e) = sink.finish() {
         tracing::error!("{e}");
+    }
+}
+
+/// Which sinks still run. A sink that fails for good stops alone, logged;
+/// the pipeline stops only when every sink has failed.
+struct SinkHealth {
+    alive: Mutex<(usize, Option<SinkError>)>,
+}
+
+impl SinkHealth {
+    fn new(n: usize) -> SinkHealth {
+        SinkHealth {
+            alive: Mutex::new((n, None)),
+        }
+    }
+
+    fn failed(&self, e: SinkError) {
+        let mut a = self.alive.lock().unwrap_or_else(|e| e.into_inner());
+        a.0 = a.0.saturating_sub(1);
+        if a.0 > 0 {
+            tracing::error!(
+                "{e}; this sink is stopped, the {} other(s) keep running",
+                a.0
+            );
+        } else {
+            tracing::error!("{e}; that was the last sink, so the pipeline stops");
+            a.1 = Some(e);
+        }
+    }
+
+    /// The last sink's error once every sink has failed.
+    fn all_failed(&self) -> Option<SinkError> {
+        self.alive
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .1
+            .clone()
     }
 }
 

@@ -5,7 +5,7 @@
 //! JSON object the log line and the sinks' `stats` publish come from.
 
 use serde::Serialize;
-use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -25,6 +25,8 @@ pub struct SinkCounters {
     /// Not delivered: the peer or device was away.
     pub undelivered: AtomicU64,
     pub errors: AtomicU64,
+    /// The sink failed for good and takes nothing more.
+    pub stopped: AtomicBool,
 }
 
 #[derive(Debug)]
@@ -61,6 +63,7 @@ pub struct SinkSnapshot {
     pub rate_limited: u64,
     pub undelivered: u64,
     pub errors: u64,
+    pub stopped: bool,
 }
 
 /// One interval of the pipeline, as logged and published.
@@ -174,6 +177,7 @@ impl Stats {
                     rate_limited: c.rate_limited.load(Relaxed),
                     undelivered: c.undelivered.load(Relaxed),
                     errors: c.errors.load(Relaxed),
+                    stopped: c.stopped.load(Relaxed),
                 })
                 .collect(),
         };
@@ -200,6 +204,12 @@ impl Snapshot {
                 }
                 if s.undelivered > 0 {
                     l += &format!(" {} undelivered", s.undelivered);
+                }
+                if s.errors > 0 {
+                    l += &format!(" {} errors", s.errors);
+                }
+                if s.stopped {
+                    l += " (stopped)";
                 }
                 l
             })
