@@ -19,8 +19,8 @@ use crate::config::{BrokerUrl, ConfigError, MqttSinkConfig};
 use crate::error::Error;
 use crate::pipeline::stats::Snapshot;
 use rumqttc::{
-    Client, ConnectReturnCode, ConnectionError, Event, LastWill, MqttOptions, Outgoing, Packet,
-    QoS, RecvError,
+    Client, ConnectReturnCode, ConnectionError, Event, LastWill, MqttOptions, NetworkOptions,
+    Outgoing, Packet, QoS, RecvError,
 };
 use state::{Pending, PosesDecision, PublishState};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -31,6 +31,11 @@ use topics::{Topics, OFFLINE, ONLINE};
 
 /// Requests rumqttc holds between us and the socket.
 const CHANNEL: usize = 64;
+/// The socket's send buffer (the kernel doubles it): with a stalled broker
+/// at most this much waits in the kernel, so the stall reaches `CHANNEL`
+/// and is counted as undelivered within a second, instead of megabytes of
+/// stale poses piling up and arriving late.
+const SEND_BUFFER: u32 = 64 * 1024;
 const BACKOFF_MIN: Duration = Duration::from_millis(500);
 const BACKOFF_MAX: Duration = Duration::from_secs(30);
 /// How long `finish` waits for `offline` and the disconnect to go out.
@@ -95,7 +100,12 @@ impl MqttSink {
         if url.tls {
             opts.set_transport(tls::transport(cfg)?);
         }
-        let (client, conn) = Client::new(opts, CHANNEL);
+        let (client, mut conn) = Client::new(opts, CHANNEL);
+        let mut net = NetworkOptions::new();
+        net.set_tcp_send_buffer_size(SEND_BUFFER);
+        // Poses are small and periodic: send each at once.
+        net.set_tcp_nodelay(true);
+        conn.eventloop.set_network_options(net);
         let shared = Arc::new(Shared {
             state: Mutex::new(PublishState::new(
                 cfg.poses_max_hz,
