@@ -20,17 +20,7 @@ fn dir(name: &str) -> PathBuf {
 
 /// `.venv/bin/python`, with cantools importable (else: run setup.sh).
 fn python() -> PathBuf {
-    let py = Path::new(ROOT).join(".venv/bin/python");
-    let ok = Command::new(&py)
-        .args(["-c", "import cantools"])
-        .status()
-        .is_ok_and(|s| s.success());
-    assert!(
-        ok,
-        "{} cannot import cantools: run `bash scripts/setup.sh`",
-        py.display()
-    );
-    py
+    common::venv_python("cantools")
 }
 
 /// The carphone clip, fast, poses to `poses`, plus `[sinks.can]` `can`.

@@ -47,6 +47,16 @@ struct Broker {
 }
 
 impl Broker {
+    /// `mosquitto_pub` of one message to this broker; true if it went.
+    fn publish(&self, topic: &str, msg: &str, auth: &[&str]) -> bool {
+        let port = self.port.to_string();
+        Command::new("mosquitto_pub")
+            .args(["-h", "127.0.0.1", "-p", &port, "-t", topic, "-m", msg])
+            .args(auth)
+            .status()
+            .is_ok_and(|s| s.success())
+    }
+
     /// `listener` lines are added to the config (TLS, login).
     fn start(d: &Path, extra: &str) -> Broker {
         need(MOSQUITTO);
@@ -155,19 +165,7 @@ impl Sub {
                 start.elapsed() < Duration::from_secs(10),
                 "mosquitto_sub never subscribed"
             );
-            let _ = Command::new("mosquitto_pub")
-                .args([
-                    "-h",
-                    "127.0.0.1",
-                    "-p",
-                    &b.port.to_string(),
-                    "-t",
-                    "probe/ready",
-                    "-m",
-                    "1",
-                ])
-                .args(auth)
-                .status();
+            let _ = b.publish("probe/ready", "1", auth);
             std::thread::sleep(Duration::from_millis(100));
         }
         s
@@ -433,20 +431,7 @@ fn a_restarted_broker_gets_the_retained_state_back() {
         .iter()
         .filter(|m| m.topic.starts_with("homeassistant/sensor"))
         .count();
-    let ok = Command::new("mosquitto_pub")
-        .args([
-            "-h",
-            "127.0.0.1",
-            "-p",
-            &b.port.to_string(),
-            "-t",
-            "homeassistant/status",
-            "-m",
-            "online",
-        ])
-        .status()
-        .unwrap();
-    assert!(ok.success());
+    assert!(b.publish("homeassistant/status", "online", &[]));
     let start = Instant::now();
     while sub
         .msgs()

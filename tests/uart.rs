@@ -94,16 +94,7 @@ struct Decoder(Child);
 
 impl Decoder {
     fn start(d: &Path, baud: u32, mode: &str, out: &Path) -> Decoder {
-        let py = root().join(".venv/bin/python");
-        let has = Command::new(&py)
-            .args(["-c", "import serial"])
-            .status()
-            .is_ok_and(|s| s.success());
-        assert!(
-            has,
-            "{} with pyserial is missing: run `bash scripts/setup.sh`",
-            py.display()
-        );
+        let py = common::venv_python("serial");
         let child = Command::new(&py)
             .arg(root().join("tests/peers/uart_decode.py"))
             .args(["--port", &d.join("peer-tty").display().to_string()])

@@ -24,3 +24,20 @@ pub fn run_mocapd(args: &[&str], stdin: &[u8], dir: Option<&Path>) -> Output {
     let _ = child.stdin.take().expect("piped stdin").write_all(stdin);
     child.wait_with_output().expect("mocapd finishes")
 }
+
+/// The project's `.venv/bin/python`, checked to import `module` (a real
+/// peer that scripts/setup.sh installs).
+#[allow(dead_code)] // not every test crate runs a Python peer
+pub fn venv_python(module: &str) -> std::path::PathBuf {
+    let py = Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
+    let ok = Command::new(&py)
+        .args(["-c", &format!("import {module}")])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(
+        ok,
+        "{} cannot import {module}: run `bash scripts/setup.sh`",
+        py.display()
+    );
+    py
+}
