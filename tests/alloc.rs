@@ -13,16 +13,30 @@ use mocapd::config::Config;
 use mocapd::formats::DetPerson;
 use mocapd::track::Tracker;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 struct Counting;
 static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ARMED: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    /// Armed on the test's own thread only: the test harness's threads
+    /// (reporting another test's result, capturing output) allocate at
+    /// any time, and counting them made these tests flaky.
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn armed() -> bool {
+    ARMED.try_with(Cell::get).unwrap_or(false)
+}
+
+fn arm(on: bool) {
+    ARMED.with(|a| a.set(on));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if armed() {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.alloc(l) }
@@ -31,7 +45,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
+        if armed() {
             COUNT.fetch_add(1, Ordering::Relaxed);
         }
         unsafe { System.realloc(p, l, n) }
@@ -101,14 +115,14 @@ fn tracker_step_does_not_allocate_after_warm_up() {
         "both people tracked after warm-up"
     );
     COUNT.store(0, Ordering::SeqCst);
-    ARMED.store(true, Ordering::SeqCst);
+    arm(true);
     let mut counts = [0usize; 2];
     for (i, f) in frames[10..].iter().enumerate() {
         tracker.step((i + 10) as f64 / 30.0, f);
         counts[usize::from(i >= 50)] =
             counts[usize::from(i >= 50)].max(tracker.confirmed().count());
     }
-    ARMED.store(false, Ordering::SeqCst);
+    arm(false);
     let allocations = COUNT.load(Ordering::SeqCst);
     assert_eq!(counts[0], 2);
     assert_eq!(
@@ -176,12 +190,12 @@ fn the_worker_loop_does_not_allocate_after_warm_up() {
         step(n);
     }
     COUNT.store(0, Ordering::SeqCst);
-    ARMED.store(true, Ordering::SeqCst);
+    arm(true);
     let mut max_count = 0;
     for n in 10..120 {
         max_count = max_count.max(step(n));
     }
-    ARMED.store(false, Ordering::SeqCst);
+    arm(false);
     let allocations = COUNT.load(Ordering::SeqCst);
     assert_eq!(max_count, 2, "both people published");
     assert_eq!(stats.snapshot().frames_processed, 120);
