@@ -111,6 +111,7 @@ impl Capture {
         let mut wait = BACKOFF.0;
         while !self.stop.load(Ordering::Relaxed) {
             sleep_until(Instant::now() + wait, &self.stop);
+            self.stats.reopen_attempts.fetch_add(1, Ordering::Relaxed);
             match (self.reopen)() {
                 Ok(s) => {
                     tracing::warn!("camera back");

@@ -11,6 +11,7 @@
 //! worker, sinks.
 
 pub mod capture;
+pub mod notify;
 pub mod queue;
 pub mod slot;
 pub mod stats;
@@ -447,10 +448,13 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
     let mut cfg = cfg;
     let mut p = Pipeline::start(&cfg, build(&cfg, false)?, Carry::default());
     tracing::info!(config = %path.display(), "mocapd running");
+    let mut systemd = notify::Notifier::from_env();
     loop {
         std::thread::sleep(Duration::from_millis(20));
+        systemd.tick(&p.stats);
         if signals.term.load(Ordering::Relaxed) {
             tracing::info!("stopping (signal)");
+            systemd.stopping();
             return finish(p.stop());
         }
         if signals.hup.swap(false, Ordering::Relaxed) {
@@ -466,6 +470,7 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
                     );
                 }
                 Ok(new) => {
+                    systemd.reloading();
                     let ended = p.stop_within(RELOAD_DEADLINE);
                     log_final(&ended);
                     ended.result?;
@@ -489,6 +494,7 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
             }
         }
         if p.is_finished() {
+            systemd.stopping();
             let ended = p.stop();
             if ended.result.is_ok() {
                 tracing::info!("stream ended");

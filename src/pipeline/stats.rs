@@ -36,6 +36,8 @@ pub struct Stats {
     pub dropped_capture: AtomicU64,
     pub processed: AtomicU64,
     pub camera_lost: AtomicU64,
+    /// Attempts to reopen a lost camera (the watchdog counts them as life).
+    pub reopen_attempts: AtomicU64,
     /// Frames the source read but could not deliver (damaged camera frames).
     pub skipped_source: AtomicU64,
     pub persons: AtomicU64,
@@ -99,6 +101,7 @@ impl Stats {
             dropped_capture: AtomicU64::new(0),
             processed: AtomicU64::new(0),
             camera_lost: AtomicU64::new(0),
+            reopen_attempts: AtomicU64::new(0),
             skipped_source: AtomicU64::new(0),
             persons: AtomicU64::new(0),
             detect_ns: AtomicU64::new(0),

@@ -8,6 +8,7 @@ use std::process::{Command, Output, Stdio};
 
 /// Runs the binary with `args`, `stdin` as its standard input, in `dir`
 /// (the test's working directory when None), and collects its output.
+#[allow(dead_code)] // not every test crate runs it this way
 pub fn run_mocapd(args: &[&str], stdin: &[u8], dir: Option<&Path>) -> Output {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_mocapd"));
     if let Some(d) = dir {
