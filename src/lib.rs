@@ -15,6 +15,7 @@ pub mod detect;
 pub mod error;
 pub mod fit;
 pub mod formats;
+pub mod logging;
 pub mod offline;
 pub mod pipeline;
 pub mod sim;

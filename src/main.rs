@@ -3,8 +3,9 @@
 //! sysexits.h exit code; nothing here panics on bad input.
 
 use clap::{Parser, Subcommand};
-use mocapd::config::Config;
+use mocapd::config::{Config, LogFormat};
 use mocapd::error::Error;
+use mocapd::logging;
 use std::fs::File;
 use std::io::{self, BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -17,7 +18,8 @@ use std::process::ExitCode;
     about = "Multi-person monocular 3D motion capture"
 )]
 struct Cli {
-    /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
+    /// More log output (-v info, -vv debug, -vvv trace; for `run`, whose
+    /// level is `[log] level`, -v debug and -vv trace); RUST_LOG overrides.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
     #[command(subcommand)]
@@ -104,9 +106,21 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    // The daemon logs its stats and events at info by default (journald).
-    let base = u8::from(matches!(cli.command, Command::Run { .. }));
-    init_tracing(cli.verbose.saturating_add(base));
+    // The daemon logs its stats and events at `[log] level` (info by
+    // default), the other commands at warn; -v raises both a step a time.
+    // A config that does not load leaves the defaults; `run` reports why.
+    let (level, format, base) = match &cli.command {
+        Command::Run { config } => match Config::load(config) {
+            Ok(c) => (c.log.level, c.log.format, 1),
+            Err(_) => ("info".into(), LogFormat::Text, 1),
+        },
+        _ => ("warn".into(), LogFormat::Text, 0),
+    };
+    let verbose = match cli.verbose {
+        0 => 0,
+        v => v.saturating_add(base),
+    };
+    logging::init(logging::filter(verbose, &level), format);
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -114,22 +128,6 @@ fn main() -> ExitCode {
             ExitCode::from(e.exit_code() as u8)
         }
     }
-}
-
-fn init_tracing(verbose: u8) {
-    let level = match verbose {
-        0 => "warn",
-        1 => "info",
-        2 => "debug",
-        _ => "trace",
-    };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(io::stderr)
-        .with_ansi(io::IsTerminal::is_terminal(&io::stderr()))
-        .init();
 }
 
 fn run(cmd: Command) -> Result<(), Error> {

@@ -9,11 +9,13 @@
 
 pub mod can;
 pub mod daemon;
+pub mod log;
 pub mod mqtt;
 pub mod uart;
 
 pub use can::CanSinkConfig;
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
+pub use log::{LogConfig, LogFormat};
 pub use mqtt::{BrokerUrl, MqttSinkConfig};
 use serde::Deserialize;
 use std::path::Path;
@@ -49,6 +51,9 @@ pub struct Config {
     pub pipeline: PipelineConfig,
     #[serde(default)]
     pub sinks: SinksConfig,
+    /// The log's level and format (`mocapd run`).
+    #[serde(default)]
+    pub log: LogConfig,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -392,6 +397,7 @@ impl Config {
             s.validate_into(&mut p);
         }
         self.pipeline.validate_into(&mut p);
+        self.log.validate_into(&mut p);
         self.sinks.validate_into(&mut p, t.max_persons);
 
         let f = &self.fit;
