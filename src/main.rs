@@ -296,7 +296,25 @@ fn load_detector_config(path: &Path) -> Result<mocapd::config::DetectorConfig, E
 }
 
 fn check_config(file: &Path) -> Result<(), Error> {
-    let cfg = match Config::load(file) {
+    // A daemon's config (it has a source or a sink) is checked as `run`
+    // would: a source and a sink are then required too.
+    let daemon = |c: &Config| c.source.is_some() || c.sinks.count() > 0;
+    let loaded = Config::load(file).and_then(|c| {
+        let problems = if daemon(&c) {
+            c.run_problems()
+        } else {
+            Vec::new()
+        };
+        if problems.is_empty() {
+            Ok(c)
+        } else {
+            Err(mocapd::config::ConfigError::Invalid {
+                path: file.display().to_string(),
+                problems,
+            })
+        }
+    });
+    let cfg = match loaded {
         Ok(c) => c,
         Err(mocapd::config::ConfigError::Invalid { path, problems }) => {
             for p in &problems {

@@ -155,6 +155,60 @@ fn config_faults_exit_78_naming_the_key() {
 }
 
 #[test]
+fn check_config_lists_every_problem_at_once_with_its_line() {
+    let text = "[camera]\nwidth = 0\nheight = \"tall\"\nhfov_deg = 55.0\ncolour = \"red\"\n\
+                [fit]\niterations = 1000\n\
+                [source]\nuri = \"y4m:x.y4m\"\npace = \"slow\"\n\
+                [sinks.mqtt]\nurl = \"http//broker\"\n\
+                [log]\nlevel = \"loud\"\n";
+    let o = mocapd(&["check-config", &write("many.toml", text)], "");
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(78), "{e}");
+    let lines: Vec<&str> = e.lines().collect();
+    let want = [
+        ("camera.width = 0", "(line 2)"),
+        ("line 3 at `camera.height`: invalid type", ""),
+        ("line 5 at `camera.colour`: unknown field `colour`", ""),
+        ("fit.iterations = 1000", "(line 7)"),
+        ("line 10 at `source.pace`: unknown variant `slow`", ""),
+        ("sinks.mqtt.url = \"http//broker\"", "(line 12)"),
+        ("log.level = \"loud\"", "(line 14)"),
+    ];
+    assert_eq!(lines.len(), want.len() + 1, "{e}");
+    for (l, (head, tail)) in lines.iter().zip(want) {
+        let l = l.split_once(": ").unwrap().1;
+        assert!(
+            l.starts_with(head) && l.ends_with(tail),
+            "{l} / {head} ... {tail}"
+        );
+    }
+    assert!(lines[7].ends_with("7 problem(s)"), "{e}");
+    // Every syntax error, not only the first.
+    let o = mocapd(
+        &[
+            "check-config",
+            &write("syntax.toml", "[camera]\nwidth = = 3\n[fit\n"),
+        ],
+        "",
+    );
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(78), "{e}");
+    assert!(e.contains("line 2") && e.contains("line 3"), "{e}");
+    // A daemon's config is checked as `run` would: it needs a sink.
+    let o = mocapd(
+        &[
+            "check-config",
+            &write(
+                "nosink.toml",
+                &format!("{CAMERA}[source]\nuri = \"y4m:-\"\n"),
+            ),
+        ],
+        "",
+    );
+    assert!(stderr(&o).contains("no sink"), "{}", stderr(&o));
+}
+
+#[test]
 fn io_and_usage_faults() {
     let cfg = write("cam2.toml", CAMERA);
     let o = mocapd(

@@ -197,6 +197,7 @@ fn notify_ready_once_frames_flow_watchdog_only_while_they_do() {
     let again = receive(&sock, Duration::from_millis(200));
     assert!(again.iter().any(|m| m == "WATCHDOG=1"), "{again:?}");
 
+    daemon::wait_lines(&poses, 50);
     daemon::signal(&child, "TERM");
     let last = receive(&sock, Duration::from_millis(1000));
     assert!(last.iter().any(|m| m == "STOPPING=1"), "{last:?}");

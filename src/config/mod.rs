@@ -9,6 +9,7 @@
 
 pub mod can;
 pub mod daemon;
+mod load;
 pub mod log;
 pub mod mqtt;
 pub mod uart;
@@ -226,10 +227,32 @@ pub const MAX_PERSONS: usize = 32;
 
 impl Config {
     /// Parses TOML text; `path` names the source in messages.
+    /// Every problem is reported at once (syntax, types, unknown keys,
+    /// ranges), each with its line.
     pub fn from_toml(text: &str, path: &str) -> Result<Config, ConfigError> {
-        let cfg: Config = parse(text, path)?;
-        let problems = cfg.validate();
-        checked(cfg, problems, path)
+        let load::Parsed {
+            value,
+            lines,
+            mut problems,
+            faulty,
+        } = load::parse_all::<Config>(text);
+        if let Some(cfg) = &value {
+            // A key already reported stood in with a default: not again.
+            let key = |p: &String| p.split([' ', ':']).next().unwrap_or("").to_string();
+            problems.extend(
+                (cfg.validate().into_iter())
+                    .filter(|p| !faulty.contains(&key(p)))
+                    .map(|p| lines.locate(p)),
+            );
+            problems.sort_by_key(|p| load::line_of_problem(p));
+        }
+        match value {
+            Some(cfg) if problems.is_empty() => Ok(cfg),
+            _ => Err(ConfigError::Invalid {
+                path: path.to_string(),
+                problems,
+            }),
+        }
     }
 
     /// The `[detector]` section of a config that need not have `[camera]`
@@ -246,8 +269,17 @@ impl Config {
             source: Option<toml::Value>,
             pipeline: Option<toml::Value>,
             sinks: Option<toml::Value>,
+            log: Option<toml::Value>,
         }
-        let partial: DetectOnly = parse(text, path)?;
+        let load::Parsed {
+            value, problems, ..
+        } = load::parse_all::<DetectOnly>(text);
+        let Some(partial) = value.filter(|_| problems.is_empty()) else {
+            return Err(ConfigError::Invalid {
+                path: path.to_string(),
+                problems,
+            });
+        };
         let others = [
             &partial.camera,
             &partial.tracking,
@@ -255,6 +287,7 @@ impl Config {
             &partial.source,
             &partial.pipeline,
             &partial.sinks,
+            &partial.log,
         ];
         if others.iter().any(|v| v.is_some()) {
             return Ok(Config::from_toml(text, path)?.detector);
@@ -523,40 +556,6 @@ fn checked<T>(value: T, problems: Vec<String>, file: &str) -> Result<T, ConfigEr
             path: file.to_string(),
             problems,
         })
-    }
-}
-
-/// Deserialises, naming the line and the key path of a fault.
-fn parse<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T, ConfigError> {
-    parse_text(text).map_err(|message| ConfigError::Parse {
-        path: file.to_string(),
-        message,
-    })
-}
-
-fn parse_text<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, String> {
-    let de = toml::Deserializer::parse(text).map_err(|e| describe(text, &e, ""))?;
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let at = if path == "." {
-            String::new()
-        } else {
-            format!(" at `{path}`")
-        };
-        describe(text, e.inner(), &at)
-    })
-}
-
-fn describe(text: &str, e: &toml::de::Error, at: &str) -> String {
-    let line = e.span().map(|s| {
-        format!(
-            "line {}",
-            text[..s.start.min(text.len())].matches('\n').count() + 1
-        )
-    });
-    match line {
-        Some(l) => format!("{l}{at}: {}", e.message().trim()),
-        None => format!("{}{at}", e.message().trim()),
     }
 }
 

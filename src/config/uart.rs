@@ -206,9 +206,10 @@ mod tests {
             p[1].starts_with("sinks.uart.baud = 11520 is not a standard rate (use one of 1200,"),
             "{p:?}"
         );
-        assert!(p[2].starts_with("sinks.uart.heartbeat_s = 0 must be"));
-        assert!(p[3].starts_with("sinks.uart.write_timeout_ms = 0 must be"));
-        assert!(p[4].starts_with("sinks.uart.max_hz = 0 must be in (0, 1000]"));
+        // In the order of the file's lines.
+        assert!(p[2].starts_with("sinks.uart.max_hz = 0 must be in (0, 1000]"));
+        assert!(p[3].starts_with("sinks.uart.heartbeat_s = 0 must be"));
+        assert!(p[4].starts_with("sinks.uart.write_timeout_ms = 0 must be"));
         let e = Config::from_toml(
             &format!("{MIN}[sinks.uart]\nport = \"/dev/x\"\nmode = \"text\"\n"),
             "t.toml",
