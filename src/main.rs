@@ -342,6 +342,13 @@ fn check_config(file: &Path) -> Result<(), Error> {
         cfg.fit.iterations,
         cfg.tracking.max_persons
     );
+    let n = cfg.tracking.max_persons;
+    if let Some(u) = &cfg.sinks.uart {
+        let _ = writeln!(out, "  {}", u.summary(n));
+    }
+    if let Some(c) = &cfg.sinks.can {
+        let _ = writeln!(out, "  {}", c.summary(n));
+    }
     Ok(())
 }
 

@@ -132,6 +132,28 @@ impl CanSinkConfig {
         }
     }
 
+    /// One line for check-config: the worst-case load against the budget.
+    pub fn summary(&self, max_persons: usize) -> String {
+        let persons = max_persons.min(SLOTS);
+        let c = self
+            .bus()
+            .cost(cycle_lengths(self.fd, self.joints, persons));
+        format!(
+            "sinks.can: worst case {:.1}% of the bus (budget {:.0}%): {} {} frames a cycle at {persons} persons, {} Hz, {} bit/s{}",
+            100.0 * self.max_hz * c.seconds,
+            100.0 * self.bus_budget,
+            c.frames,
+            if self.fd { "FD" } else { "classic" },
+            self.max_hz,
+            self.bitrate,
+            if self.fd {
+                format!(" ({} bit/s data phase)", self.data_bitrate)
+            } else {
+                String::new()
+            }
+        )
+    }
+
     /// The worst case: every cycle at `max_persons` persons, at `max_hz`.
     fn check_load(&self, p: &mut Vec<String>, max_persons: usize) {
         let persons = max_persons.min(SLOTS);

@@ -126,6 +126,19 @@ impl UartSinkConfig {
         self.validate_rate(p, max_persons);
     }
 
+    /// One line for check-config: the worst-case byte rate against the line.
+    pub fn summary(&self, max_persons: usize) -> String {
+        let hz = self.effective_max_hz(max_persons);
+        let need = rate::worst_bytes_per_s(self.mode, max_persons, hz, self.heartbeat_s);
+        let line = rate::line_bytes_per_s(self.baud);
+        format!(
+            "sinks.uart: worst case {need:.0} B/s of the {line:.0} B/s {} baud carries ({:.0}%): {} mode, {hz:.1} Hz at {max_persons} persons",
+            self.baud,
+            100.0 * need / line,
+            self.mode.name()
+        )
+    }
+
     /// The worst case (every frame at `max_persons`) against the baud.
     fn validate_rate(&self, p: &mut Vec<String>, n: usize) {
         let mode = self.mode;
