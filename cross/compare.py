@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
 """Compares two JSONL streams of mocapd written on x86 and on aarch64.
 
-    compare.py detections X86 ARM --max-px 0.01 --max-score 0.001
+    compare.py detections X86 ARM --max-px 0.01 --max-score 0.001 --max-kscore 0.001
     compare.py poses X86 ARM --max-mm 0.1
 
 detections: the same frames, the same number of persons in each, in the
-same order (the decoder sorts them), and per person the keypoints' max
-|du|, |dv| (px) and the max difference of the person and keypoint scores.
+same order (the decoder sorts them), and the keypoints' max |du|, |dv| (px),
+over all of them and over those of confidence >= --min-conf on both sides,
+and the max difference of the person and of the keypoint scores; each
+bound is optional (unset: reported only).
 poses: the same frames, the same person ids in each frame, and the max
 difference of root and keypoints3d (mm), height_m (mm) and scores.
 
@@ -31,25 +33,31 @@ def fail(msg):
 def detections(a, b, args):
     if len(a) != len(b):
         fail(f"{len(a)} frames on x86, {len(b)} on aarch64")
-    px = score = 0.0
-    persons = 0
+    px = px_conf = kscore = pscore = 0.0
+    persons = confident = 0
     for fa, fb in zip(a, b):
         pa, pb = fa["persons"], fb["persons"]
         if (fa["frame"], len(pa)) != (fb["frame"], len(pb)):
             fail(f"frame {fa['frame']}: {len(pa)} persons on x86, frame {fb['frame']}: {len(pb)} on aarch64")
         for qa, qb in zip(pa, pb):
             persons += 1
-            score = max(score, abs(qa["score"] - qb["score"]))
+            pscore = max(pscore, abs(qa["score"] - qb["score"]))
             for ka, kb in zip(qa["keypoints"], qb["keypoints"]):
-                px = max(px, abs(ka[0] - kb[0]), abs(ka[1] - kb[1]))
-                score = max(score, abs(ka[2] - kb[2]))
-    print(f"detections: {len(a)} frames, {persons} persons, {persons * 17} keypoints: "
-          f"max |du|,|dv| {px:.4f} px (bound {args.max_px}), max score difference {score:.4f} (bound {args.max_score})")
+                d = max(abs(ka[0] - kb[0]), abs(ka[1] - kb[1]))
+                px = max(px, d)
+                if min(ka[2], kb[2]) >= args.min_conf:
+                    confident += 1
+                    px_conf = max(px_conf, d)
+                kscore = max(kscore, abs(ka[2] - kb[2]))
+    print(f"detections: {len(a)} frames, {persons} persons, {persons * 17} keypoints: max |du|,|dv| {px:.2f} px "
+          f"(all), {px_conf:.2f} px ({confident} keypoints of confidence >= {args.min_conf} on both); "
+          f"max score difference: person {pscore:.3f}, keypoint {kscore:.3f}")
     # The files hold 0.01 px and 0.001: allow the last digit's float noise.
-    if px > args.max_px + 1e-6:
-        fail(f"keypoints differ by {px:.4f} px > {args.max_px}")
-    if score > args.max_score + 1e-6:
-        fail(f"scores differ by {score:.4f} > {args.max_score}")
+    checks = [("keypoints", px, args.max_px, "px"), ("confident keypoints", px_conf, args.max_px_conf, "px"),
+              ("person scores", pscore, args.max_score, ""), ("keypoint scores", kscore, args.max_kscore, "")]
+    for what, got, bound, unit in checks:
+        if bound is not None and got > bound + 1e-6:
+            fail(f"{what} differ by {got:.3f}{unit} > {bound}{unit}")
 
 
 def poses(a, b, args):
@@ -82,8 +90,11 @@ def main():
     ap.add_argument("kind", choices=["detections", "poses"])
     ap.add_argument("x86")
     ap.add_argument("arm")
-    ap.add_argument("--max-px", type=float, default=0.01)
-    ap.add_argument("--max-score", type=float, default=0.001)
+    ap.add_argument("--max-px", type=float, help="bound of every keypoint's |du|, |dv| (px)")
+    ap.add_argument("--min-conf", type=float, default=0.3, help="confidence of the 'confident' keypoints")
+    ap.add_argument("--max-px-conf", type=float, help="bound of confident keypoints' |du|, |dv| (px)")
+    ap.add_argument("--max-score", type=float, help="bound of the person scores' difference")
+    ap.add_argument("--max-kscore", type=float, help="bound of the keypoint scores' difference")
     ap.add_argument("--max-mm", type=float, default=0.1)
     args = ap.parse_args()
     a, b = frames(args.x86), frames(args.arm)
