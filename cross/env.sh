@@ -4,9 +4,13 @@
 #  - linker and C compiler (ring, the rustls provider, compiles C and
 #    assembly with the cc crate): Debian's gcc-aarch64-linux-gnu;
 #  - bindgen (the v4l crate's v4l2-sys-mit generates its bindings at build
-#    time): clang is told the target by bindgen itself, and gets the target's
-#    sysroot here, whose linux/videodev2.h and asm/ headers come from
-#    linux-libc-dev-arm64-cross (the host's /usr/include has x86 asm/ headers).
+#    time): bindgen tells clang the target, and clang needs the target's
+#    linux/videodev2.h and asm/ headers (linux-libc-dev-arm64-cross; the
+#    host's /usr/include has x86 asm/ headers). Debian's clang 14 finds
+#    /usr/aarch64-linux-gnu/include by itself (the bindings came out
+#    byte-identical without this variable, and differ from x86's as they
+#    must: __nlink_t, __blksize_t...); the explicit sysroot is for hosts whose
+#    clang does not look there.
 CROSS_TARGET=aarch64-unknown-linux-gnu
 CROSS_SYSROOT=/usr/aarch64-linux-gnu
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
