@@ -21,6 +21,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 say() { echo "cross/test: $*"; }
+trap 'echo "cross/test: FAILED (cross/test.sh line $LINENO)" >&2' ERR
 now() { date +%s.%N; }
 secs() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f", b - a }'; }
 jobs=${CROSS_JOBS:-2}
