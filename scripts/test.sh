@@ -20,6 +20,12 @@ set +e
 cargo test --release --lib --bins --tests 2>&1 | tee target/test-output.txt
 status=${PIPESTATUS[0]}
 set -e
+echo "== bash cross/test.sh (aarch64 build under qemu against x86: check-config, fit, detect)"
+set +e
+bash cross/test.sh
+cross=$?
+set -e
 # One closing line for the whole suite.
-awk '/^test result:/ { p += $4; f += $6 } END { printf "all tests: %d passed, %d failed\n", p, f }' target/test-output.txt
-exit "$status"
+awk -v cross="$cross" '/^test result:/ { p += $4; f += $6 }
+    END { printf "all tests: %d passed, %d failed; cross test (aarch64): %s\n", p, f, cross == 0 ? "passed" : "FAILED" }' target/test-output.txt
+[ "$status" -eq 0 ] && [ "$cross" -eq 0 ]
