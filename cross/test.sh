@@ -152,6 +152,20 @@ for model in fp32 int8; do
     fi
 done
 
+echo "== the arm64 Debian package (scripts/package.sh arm64)"
+bash scripts/package.sh arm64
+deb=$(ls -t "${CARGO_TARGET_DIR:-target}"/deb/mocapd_*_arm64.deb | head -1)
+dpkg-deb --info "$deb" | grep -q '^ Architecture: arm64$'
+dpkg-deb -x "$deb" "$W/deb"
+# e_machine of the packaged ELF files: 0xb7, AArch64.
+for f in usr/bin/mocapd usr/lib/mocapd/libonnxruntime.so; do
+    machine=$(od -An -tx1 -j18 -N2 "$W/deb/$f" | tr -d ' ')
+    [ "$machine" = b700 ] || { say "packaged $f is not AArch64 (e_machine $machine)"; false; }
+done
+# The packaged binary runs under qemu and accepts the packaged config.
+cross/run.sh "$W/deb/usr/bin/mocapd" check-config "$W/deb/etc/mocapd/mocapd.toml"
+say "$deb: arm64, AArch64 binary and ONNX Runtime"
+
 echo "== timings: wall seconds; qemu times are emulated on this host, NOT ARM times"
 printf '%-34s %10s %12s %8s\n' step x86-64 "aarch64/qemu" ratio
 for row in "${timings[@]}"; do
