@@ -263,6 +263,45 @@ fn model_faults_are_one_clear_error_each() {
 }
 
 #[test]
+fn gpu_providers_this_library_lacks_fall_back_to_the_cpu_with_a_warning() {
+    // The PyPI library is CPU-only: TensorRT and CUDA are named, skipped
+    // with one warning each, and the same keypoints come from the CPU.
+    let gpu = tmp(
+        "gpu.toml",
+        "[detector]\nproviders = [\"tensorrt\", \"cuda\", \"cpu\"]\n",
+    );
+    let src = clip("carphone_pristine");
+    let o = mocapd(
+        &["detect", "--source", &src, "--out", "-", "--config", &gpu],
+        b"",
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    for ep in ["tensorrt", "cuda"] {
+        let warned = format!("has no {ep} execution provider");
+        assert_eq!(err.matches(&warned).count(), 1, "{err}");
+    }
+    let on_gpu: Vec<DetectionFrame> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let on_cpu = detect(&src, None);
+    assert_eq!(on_gpu.len(), on_cpu.len());
+    assert_eq!(
+        serde_json::to_string(&on_gpu).unwrap(),
+        serde_json::to_string(&on_cpu).unwrap()
+    );
+    // An unknown or repeated provider is a config error naming the key.
+    let bad = tmp("gpu-bad.toml", "[detector]\nproviders = [\"gpu\"]\n");
+    let o = mocapd(
+        &["detect", "--source", &src, "--out", "-", "--config", &bad],
+        b"",
+    );
+    assert_eq!(o.status.code(), Some(78));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("detector.providers = [\"gpu\"]"));
+}
+
+#[test]
 fn larger_input_sizes_work_with_the_same_model() {
     // The converted graph takes any multiple of 32: 320 finds the same man,
     // with lower scores than at 256, the size the model was trained at.

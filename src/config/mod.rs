@@ -76,7 +76,14 @@ pub struct DetectorConfig {
     pub warmup: u32,
     /// Path of libonnxruntime; "" = ORT_DYLIB_PATH, then the setup's place.
     pub ort_library: String,
+    /// Execution providers in order of preference: "tensorrt", "cuda",
+    /// "cpu". One the library lacks is skipped with a warning; the CPU is
+    /// always the last resort.
+    pub providers: Vec<String>,
 }
+
+/// The execution providers `detector.providers` may name.
+pub const PROVIDERS: [&str; 3] = ["tensorrt", "cuda", "cpu"];
 
 impl Default for DetectorConfig {
     fn default() -> Self {
@@ -89,6 +96,7 @@ impl Default for DetectorConfig {
             optimization: "all".into(),
             warmup: 2,
             ort_library: String::new(),
+            providers: vec!["cpu".into()],
         }
     }
 }
@@ -493,6 +501,17 @@ impl DetectorConfig {
         }
         if d.model.is_empty() {
             p.push("detector.model must name an ONNX file".into());
+        }
+        let unknown: Vec<&String> = (d.providers.iter())
+            .filter(|e| !PROVIDERS.contains(&e.as_str()))
+            .collect();
+        let dup = (1..d.providers.len()).any(|i| d.providers[..i].contains(&d.providers[i]));
+        if d.providers.is_empty() || !unknown.is_empty() || dup {
+            p.push(format!(
+                "detector.providers = {:?}: name each of {} at most once, in order of preference (the CPU is always the last resort)",
+                d.providers,
+                PROVIDERS.join(", ")
+            ));
         }
     }
 }

@@ -53,6 +53,32 @@ pub fn library_candidates(cfg: &DetectorConfig) -> Vec<PathBuf> {
     ]
 }
 
+/// `detector.providers` as ONNX Runtime execution providers, each one the
+/// library was built without left out with a warning (the session then
+/// falls back along the list, and to the CPU, as ONNX Runtime does when a
+/// provider fails to start, e.g. no GPU).
+fn providers(cfg: &DetectorConfig) -> Vec<ort::ep::ExecutionProviderDispatch> {
+    use ort::ep::{ExecutionProvider, TensorRT, CUDA};
+    let mut out = Vec::new();
+    for name in &cfg.providers {
+        let (available, ep) = match name.as_str() {
+            "tensorrt" => (TensorRT::is_available(), TensorRT::default().build()),
+            "cuda" => (CUDA::is_available(), CUDA::default().build()),
+            _ => continue,
+        };
+        match available {
+            Ok(true) => out.push(ep),
+            Ok(false) => tracing::warn!(
+                "detector: this ONNX Runtime library has no {name} execution provider (a GPU \
+                 needs a build with it, e.g. NVIDIA's onnxruntime-gpu for Jetson); running \
+                 on the next of detector.providers, or the CPU"
+            ),
+            Err(e) => tracing::warn!("detector: cannot ask ONNX Runtime for {name}: {e}"),
+        }
+    }
+    out
+}
+
 /// The process's ONNX Runtime environment: `ort` allows one per process, so
 /// the first detector's library stays loaded for the life of the process.
 static ENVIRONMENT: std::sync::Mutex<Option<ort::environment::Environment>> =
@@ -132,6 +158,8 @@ impl Detector {
         let ort_err = |e: ort::Error| model_err(e.to_string());
         let session = Session::builder(&env)
             .map_err(ort_err)?
+            .with_execution_providers(providers(cfg))
+            .map_err(|e| model_err(e.to_string()))?
             .with_optimization_level(optimization(&cfg.optimization))
             .map_err(|e| model_err(e.to_string()))?
             .with_intra_threads(cfg.threads as usize)
