@@ -268,7 +268,13 @@ fn a_slow_sink_drops_frames_but_never_their_events() {
         "{:?}",
         ended.stats.sinks
     );
-    assert_eq!(ended.stats.sinks[0].dropped, 0, "{:?}", ended.stats.sinks);
+    // The fast sink may drop a few too on a loaded machine (CI: 60 of 600
+    // with the aarch64 build running); what matters is the events.
+    assert!(
+        ended.stats.sinks[0].dropped < ended.stats.sinks[1].dropped,
+        "{:?}",
+        ended.stats.sinks
+    );
     assert!(
         fast.iter().filter(|e| e.0 == "entered").count() >= 4,
         "{fast:?}"
