@@ -17,7 +17,7 @@ echo "== cargo test --release (the scene tests fit whole scenes; benches compile
 # be the last line of the output.
 mkdir -p target
 set +e
-cargo test --release --lib --bins --tests 2>&1 | tee target/test-output.txt
+cargo test --release --no-fail-fast --lib --bins --tests 2>&1 | tee target/test-output.txt
 status=${PIPESTATUS[0]}
 set -e
 echo "== bash cross/test.sh (aarch64 build under qemu against x86: check-config, fit, detect)"
