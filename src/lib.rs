@@ -18,6 +18,7 @@ pub mod formats;
 pub mod logging;
 pub mod offline;
 pub mod pipeline;
+pub mod render;
 pub mod sim;
 pub mod sink;
 pub mod source;

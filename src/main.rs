@@ -67,6 +67,22 @@ enum Command {
     },
     /// Validates a config and prints every problem with its key path.
     CheckConfig { file: PathBuf },
+    /// Draws the 2D keypoints, the fitted skeletons reprojected with their
+    /// ids and the floor grid over the frames of a file source, one PNG per
+    /// frame: a camera's calibration checked at a glance.
+    Render {
+        #[arg(long)]
+        config: PathBuf,
+        /// y4m:PATH, y4m:- (stdin) or images:DIR.
+        #[arg(long)]
+        source: String,
+        /// The folder for frame_NNNNNN.png (created).
+        #[arg(long)]
+        out: PathBuf,
+        /// Draw every Nth frame (all are tracked).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        every: u64,
+    },
     /// Writes a synthetic benchmark scene: detections, ground truth, camera config.
     Sim {
         /// walk, distorted, crossing, or crowd1..crowd6 (N people in view at once).
@@ -144,6 +160,23 @@ fn run(cmd: Command) -> Result<(), Error> {
             signal_hook::flag::register(signal_hook::consts::SIGHUP, signals.hup.clone())
                 .map_err(|e| Error::io("installing the signal handlers", e))?;
             mocapd::pipeline::run(&config, cfg, &signals)
+        }
+        Command::Render {
+            config,
+            source,
+            out,
+            every,
+        } => {
+            let cfg = Config::load(&config)?;
+            let (n, d) = mocapd::render::run(&cfg, &source, &out, every)?;
+            println!(
+                "{}: {n} frame(s) drawn: {} skeleton(s), {} detection(s), {} floor-grid segment(s)",
+                out.display(),
+                d.skeletons,
+                d.detections,
+                d.grid_segments
+            );
+            Ok(())
         }
         Command::Probe { device } => {
             print!("{}", mocapd::source::v4l2::probe(device.as_deref())?);
