@@ -26,21 +26,14 @@ fn render_draws_the_tracked_man_and_the_floor_grid() {
             .display()
     );
     let out = d.join("png");
-    let o = common::run_mocapd(
-        &[
-            "render",
-            "--config",
-            &cfg.display().to_string(),
-            "--source",
-            &clip,
-            "--out",
-            &out.display().to_string(),
-            "--every",
-            "30",
-        ],
-        b"",
-        Some(Path::new(ROOT)),
-    );
+    let render = |every: &str| {
+        let (cfg, out) = (cfg.display().to_string(), out.display().to_string());
+        let args = [
+            "render", "--config", &cfg, "--source", &clip, "--out", &out, "--every", every,
+        ];
+        common::run_mocapd(&args, b"", Some(Path::new(ROOT)))
+    };
+    let o = render("30");
     let (stdout, stderr) = (
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr),
@@ -80,19 +73,7 @@ fn render_draws_the_tracked_man_and_the_floor_grid() {
         "[camera]\nwidth = 640\nheight = 480\nhfov_deg = 55.0\n",
     )
     .unwrap();
-    let o = common::run_mocapd(
-        &[
-            "render",
-            "--config",
-            &cfg.display().to_string(),
-            "--source",
-            &clip,
-            "--out",
-            &out.display().to_string(),
-        ],
-        b"",
-        Some(Path::new(ROOT)),
-    );
+    let o = render("1");
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(78), "{err}");
     assert!(err.contains("176x144") && err.contains("640x480"), "{err}");
