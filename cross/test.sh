@@ -70,11 +70,12 @@ printf '[camera]\nwidth = 0\nheight = 144\nhfov_deg = 55.0\n[fit]\niterations = 
 for cfg in configs/demo.toml configs/example.toml configs/carphone.toml "$bad"; do
     set +e
     t0=$(now)
-    "$X86" check-config "$cfg" > "$W/cc.x86" 2>&1
-    rc_x86=$?
+    # `|| rc=$?`: an expected exit 78 is not an error (nor the ERR trap's).
+    rc_x86=0
+    "$X86" check-config "$cfg" > "$W/cc.x86" 2>&1 || rc_x86=$?
     t1=$(now)
-    arm check-config "$cfg" > "$W/cc.arm" 2>&1
-    rc_arm=$?
+    rc_arm=0
+    arm check-config "$cfg" > "$W/cc.arm" 2>&1 || rc_arm=$?
     t2=$(now)
     set -e
     t_cc_x86=$(awk -v s="$t_cc_x86" -v a="$t0" -v b="$t1" 'BEGIN { printf "%.3f", s + b - a }')
@@ -155,7 +156,9 @@ done
 echo "== the arm64 Debian package (scripts/package.sh arm64)"
 bash scripts/package.sh arm64
 deb=$(ls -t "${CARGO_TARGET_DIR:-target}"/deb/mocapd_*_arm64.deb | head -1)
-dpkg-deb --info "$deb" | grep -q '^ Architecture: arm64$'
+# Not piped into grep -q: with pipefail, dpkg-deb's SIGPIPE would fail it.
+info=$(dpkg-deb --info "$deb")
+grep -q '^ Architecture: arm64$' <<< "$info"
 dpkg-deb -x "$deb" "$W/deb"
 # e_machine of the packaged ELF files: 0xb7, AArch64.
 for f in usr/bin/mocapd usr/lib/mocapd/libonnxruntime.so; do
