@@ -3,7 +3,7 @@
 //! sysexits.h exit code; nothing here panics on bad input.
 
 use clap::{Parser, Subcommand};
-use mocapd::config::{Config, LogFormat};
+use mocapd::config::{Config, ConfigError, LogFormat};
 use mocapd::error::Error;
 use mocapd::logging;
 use std::fs::File;
@@ -125,19 +125,22 @@ fn main() -> ExitCode {
     // The daemon logs its stats and events at `[log] level` (info by
     // default), the other commands at warn; -v raises both a step a time.
     // A config that does not load leaves the defaults; `run` reports why.
-    let (level, format, base) = match &cli.command {
-        Command::Run { config } => match Config::load(config) {
-            Ok(c) => (c.log.level, c.log.format, 1),
-            Err(_) => ("info".into(), LogFormat::Text, 1),
-        },
-        _ => ("warn".into(), LogFormat::Text, 0),
+    // `run` loads its config here, once: the log settings come from it.
+    let run_cfg = match &cli.command {
+        Command::Run { config } => Some(Config::load_for_run(config)),
+        _ => None,
+    };
+    let (level, format, base) = match &run_cfg {
+        Some(Ok(c)) => (c.log.level.clone(), c.log.format, 1),
+        Some(Err(_)) => ("info".into(), LogFormat::Text, 1),
+        None => ("warn".into(), LogFormat::Text, 0),
     };
     let verbose = match cli.verbose {
         0 => 0,
         v => v.saturating_add(base),
     };
     logging::init(logging::filter(verbose, &level), format);
-    match run(cli.command) {
+    match run(cli.command, run_cfg) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("mocapd: {e}");
@@ -146,10 +149,13 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cmd: Command) -> Result<(), Error> {
+fn run(cmd: Command, run_cfg: Option<Result<Config, ConfigError>>) -> Result<(), Error> {
     match cmd {
         Command::Run { config } => {
-            let cfg = Config::load_for_run(&config)?;
+            let cfg = match run_cfg {
+                Some(loaded) => loaded?,
+                None => Config::load_for_run(&config)?,
+            };
             let signals = mocapd::pipeline::Signals::default();
             for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
                 // A second signal while draining exits at once (code 1).
