@@ -70,9 +70,9 @@ mod tests {
             message: "m".into(),
         });
         assert_eq!(bad.exit_code(), 65);
-        let cfg = Error::Config(ConfigError::Parse {
+        let cfg = Error::Config(ConfigError::Invalid {
             path: "c".into(),
-            message: "m".into(),
+            problems: vec!["m".into()],
         });
         assert_eq!(cfg.exit_code(), 78);
         let io = Error::io("writing out", std::io::Error::other("disk full"));

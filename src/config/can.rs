@@ -3,7 +3,7 @@
 //! `data_bitrate`) and the limits (`max_hz`, `bus_budget`), and their
 //! validation, including the worst-case bus load at `tracking.max_persons`.
 
-use crate::sink::can::busload::Bus;
+use crate::sink::can::busload::{Bus, Cost};
 use crate::sink::can::frames::{cycle_lengths, HIGHEST_OFFSET, MAX_STD_ID, SLOTS};
 use serde::Deserialize;
 
@@ -134,10 +134,7 @@ impl CanSinkConfig {
 
     /// One line for check-config: the worst-case load against the budget.
     pub fn summary(&self, max_persons: usize) -> String {
-        let persons = max_persons.min(SLOTS);
-        let c = self
-            .bus()
-            .cost(cycle_lengths(self.fd, self.joints, persons));
+        let (persons, c) = self.worst_cycle(max_persons);
         format!(
             "sinks.can: worst case {:.1}% of the bus (budget {:.0}%): {} {} frames a cycle at {persons} persons, {} Hz, {} bit/s{}",
             100.0 * self.max_hz * c.seconds,
@@ -154,12 +151,16 @@ impl CanSinkConfig {
         )
     }
 
+    /// The persons a cycle can carry at `max_persons`, and that cycle's cost.
+    fn worst_cycle(&self, max_persons: usize) -> (usize, Cost) {
+        let persons = max_persons.min(SLOTS);
+        let cost = (self.bus()).cost(cycle_lengths(self.fd, self.joints, persons));
+        (persons, cost)
+    }
+
     /// The worst case: every cycle at `max_persons` persons, at `max_hz`.
     fn check_load(&self, p: &mut Vec<String>, max_persons: usize) {
-        let persons = max_persons.min(SLOTS);
-        let c = self
-            .bus()
-            .cost(cycle_lengths(self.fd, self.joints, persons));
+        let (persons, c) = self.worst_cycle(max_persons);
         let load = self.max_hz * c.seconds;
         if load > self.bus_budget {
             let bits = if self.fd {

@@ -40,12 +40,16 @@ impl Lines {
     /// `problem` with ` (line N)` after it when it starts with a key path
     /// of the document (`camera.width = 0 must be ...`): the key stays first.
     pub fn locate(&self, problem: String) -> String {
-        let key = problem.split([' ', ':']).next().unwrap_or("");
-        match self.of(key) {
+        match self.of(key_of(&problem)) {
             Some(l) => format!("{problem} (line {l})"),
             None => problem,
         }
     }
+}
+
+/// The key path a range problem starts with (`camera.width = 0 ...`).
+pub fn key_of(problem: &str) -> &str {
+    problem.split([' ', ':']).next().unwrap_or("")
 }
 
 fn line_at(text: &str, offset: usize) -> usize {

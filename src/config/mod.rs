@@ -30,8 +30,6 @@ pub enum ConfigError {
         path: String,
         source: std::io::Error,
     },
-    #[error("config {path}: {message}")]
-    Parse { path: String, message: String },
     #[error("config {path}: {}", .problems.join("; "))]
     Invalid { path: String, problems: Vec<String> },
 }
@@ -246,10 +244,9 @@ impl Config {
         } = load::parse_all::<Config>(text);
         if let Some(cfg) = &value {
             // A key already reported stood in with a default: not again.
-            let key = |p: &String| p.split([' ', ':']).next().unwrap_or("").to_string();
             problems.extend(
                 (cfg.validate().into_iter())
-                    .filter(|p| !faulty.contains(&key(p)))
+                    .filter(|p| !faulty.iter().any(|f| f == load::key_of(p)))
                     .map(|p| lines.locate(p)),
             );
             problems.sort_by_key(|p| load::line_of_problem(p));
