@@ -128,22 +128,17 @@ fn under_journald_lines_have_a_priority_and_no_timestamp() {
 fn a_bad_level_is_a_config_error_naming_the_key() {
     let d = daemon::dir("logging", "bad");
     let cfg = d.join("bad.toml");
-    std::fs::write(
-        &cfg,
-        "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\n[log]\nlevel = \"loud\"\nformat = \"xml\"\n",
-    )
-    .unwrap();
-    let o = common::run_mocapd(&["check-config", &cfg.display().to_string()], b"", None);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(78), "{err}");
+    // check-config of a camera plus `log`: exit 78 and its stderr.
+    let check = |log: &str| {
+        let text = format!("[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\n[log]\n{log}");
+        std::fs::write(&cfg, text).unwrap();
+        let o = common::run_mocapd(&["check-config", &cfg.display().to_string()], b"", None);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(78), "{err}");
+        err
+    };
+    let err = check("level = \"loud\"\nformat = \"xml\"\n");
     assert!(err.contains("log.format") || err.contains("xml"), "{err}");
-    std::fs::write(
-        &cfg,
-        "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\n[log]\nlevel = \"loud\"\n",
-    )
-    .unwrap();
-    let o = common::run_mocapd(&["check-config", &cfg.display().to_string()], b"", None);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(78), "{err}");
+    let err = check("level = \"loud\"\n");
     assert!(err.contains("log.level = \"loud\""), "{err}");
 }
