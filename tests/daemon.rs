@@ -1,7 +1,8 @@
 //! `mocapd run` end to end, as a user runs it: the real detector on the
 //! carphone clip, SIGTERM and SIGHUP sent to the process, bad input.
 
-use common::daemon::{lines, signal, spawn, stderr_of, wait_lines};
+use common::daemon::{lines, signal, spawn, spawn_with, stderr_of, wait_lines};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -151,8 +152,8 @@ fn sighup_reloads_a_good_config_and_keeps_running_on_a_bad_one() {
     let at: u64 = reload_line
         .split("next_frame=")
         .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
         .unwrap()
-        .trim()
         .parse()
         .unwrap();
     let ids = |keep: &dyn Fn(u64) -> bool| -> Vec<u64> {
@@ -173,6 +174,78 @@ fn sighup_reloads_a_good_config_and_keeps_running_on_a_bad_one() {
         after.iter().all(|&i| i > old_max),
         "an id was reused: {before:?} then {after:?}"
     );
+}
+
+/// The carphone clip's header line and its 120 frames (each with its
+/// `FRAME` line).
+fn clip_frames() -> (Vec<u8>, Vec<Vec<u8>>) {
+    let clip = std::fs::read(CLIP).unwrap();
+    let h = clip.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let len = (clip.len() - h) / 120;
+    let frames = clip[h..].chunks(len).map(<[u8]>::to_vec).collect();
+    (clip[..h].to_vec(), frames)
+}
+
+#[test]
+fn a_stdin_stream_survives_damaged_frames_and_a_reload_keeps_it() {
+    let d = dir("stdin");
+    let (cfg, out) = (d.join("run.toml"), d.join("poses.jsonl"));
+    let good = config("y4m:-", "fast", false, &out);
+    std::fs::write(&cfg, &good).unwrap();
+    let mut child = spawn_with(&cfg, std::process::Stdio::piped());
+    let mut stdin = child.stdin.take().unwrap();
+    let (header, frames) = clip_frames();
+    // 360 frames, as from a pipe: frame 100 with a broken FRAME tag,
+    // frame 250 cut 100 bytes short.
+    let feed = std::thread::spawn(move || {
+        stdin.write_all(&header).unwrap();
+        for i in 0..360 {
+            let mut f = frames[i % 120].clone();
+            match i {
+                100 => f[3] = b'X',
+                250 => f.truncate(f.len() - 100),
+                _ => {}
+            }
+            stdin.write_all(&f).unwrap();
+            std::thread::sleep(Duration::from_millis(3));
+        }
+    });
+    wait_lines(&out, 60);
+    std::fs::write(&cfg, format!("{good}[fit]\niterations = 8\n")).unwrap();
+    signal(&child, "HUP");
+    std::thread::sleep(Duration::from_millis(1500));
+    let n = lines(&out).len();
+    wait_lines(&out, n + 10);
+    // A new source cannot be opened on stdin: refused, the stream goes on.
+    std::fs::write(&cfg, good.replace("y4m:-", &format!("y4m:{CLIP}"))).unwrap();
+    signal(&child, "HUP");
+    feed.join().unwrap();
+    let status = child.wait().unwrap();
+    let err = stderr_of(child);
+    assert!(status.success(), "{err}");
+    assert!(
+        err.contains("config reloaded") && err.contains("kept"),
+        "{err}"
+    );
+    assert!(
+        err.contains("reload refused") && err.contains("stdin (y4m:-) cannot be opened again"),
+        "{err}"
+    );
+    for at in ["at frame 100:", "at frame 250:"] {
+        assert!(err.contains(&format!("damaged stream {at}")), "{at}: {err}");
+    }
+    // The reload went on in the same stream: the frame numbers are the
+    // stream's own, the two damaged frames missing, the last one 359.
+    let poses = lines(&out);
+    let frames: Vec<u64> = poses.iter().map(|p| p["frame"].as_u64().unwrap()).collect();
+    assert!(frames.windows(2).all(|w| w[1] > w[0]), "{frames:?}");
+    assert_eq!(frames.last(), Some(&359), "{frames:?}");
+    assert!(
+        !frames.contains(&100) && !frames.contains(&250),
+        "{frames:?}"
+    );
+    assert!(frames.contains(&101) && frames.contains(&251), "{frames:?}");
+    assert!(poses.len() >= 350, "{} of 358 frames written", poses.len());
 }
 
 fn run_fails(cfg_text: &str, name: &str, code: i32, needles: &[&str]) -> PathBuf {

@@ -141,6 +141,7 @@ fn run(
             frames: frames.clone(),
             last_frame: last.clone(),
         })],
+        resume: None,
     };
     let p = Pipeline::start(cfg, parts, Carry::default());
     let start = Instant::now();
@@ -250,6 +251,7 @@ fn a_slow_sink_drops_frames_but_never_their_events() {
                 events: slow.clone(),
             }),
         ],
+        resume: None,
     };
     let p = Pipeline::start(&cfg, parts, Carry::default());
     let start = Instant::now();

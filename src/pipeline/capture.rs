@@ -2,7 +2,8 @@
 //! slot, paces file sources at their own rate (`pace = "realtime"`) or not
 //! at all (`"fast"`), starts a file again at its end (`loop`), and keeps a
 //! live camera going: a lost camera is logged, counted and reopened with
-//! backoff, never fatal once it has delivered frames.
+//! backoff, never fatal once it has delivered frames. A capture stopped
+//! mid-stream hands its source over, so a reload can keep it.
 
 use super::slot::{Captured, Slot};
 use super::stats::Stats;
@@ -31,33 +32,72 @@ pub struct Capture {
     pub t_base: f64,
 }
 
+/// A source still mid-stream when its capture stopped, with the offsets its
+/// frames continue with: a reload that keeps the source goes on from here.
+pub struct Handover {
+    pub source: Box<dyn FrameSource>,
+    pub live: bool,
+    pub index_base: u64,
+    pub t_base: f64,
+}
+
+impl std::fmt::Debug for Handover {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Handover")
+            .field("live", &self.live)
+            .field("index_base", &self.index_base)
+            .field("t_base", &self.t_base)
+            .finish_non_exhaustive()
+    }
+}
+
+/// How a capture ended.
+pub struct CaptureEnd {
+    pub result: Result<(), SourceError>,
+    /// The source, when the capture was stopped before the stream ended.
+    pub handover: Option<Handover>,
+}
+
 impl Capture {
     /// Runs until the stream ends, `stop` is set or the slot closes; closes
     /// the slot on the way out. A file source's error ends the run with it.
-    pub fn run(mut self) -> Result<(), SourceError> {
+    pub fn run(mut self) -> CaptureEnd {
         let r = self.frames();
         self.slot.close();
-        r
+        let handover = matches!(r, Ok(true)).then(|| Handover {
+            source: self.source,
+            live: self.live,
+            index_base: self.index_base,
+            t_base: self.t_base,
+        });
+        CaptureEnd {
+            result: r.map(|_| ()),
+            handover,
+        }
     }
 
-    fn frames(&mut self) -> Result<(), SourceError> {
+    /// True when stopped with the stream still going, false at its end.
+    fn frames(&mut self) -> Result<bool, SourceError> {
         let mut buf = Captured::default();
-        // Loop playback: offsets added to the file's own index and time.
-        let (mut index_base, mut t_base) = (self.index_base, self.t_base);
+        // Offsets added to the source's own index and time (loops, reopens,
+        // a source kept over a reload) are `index_base` and `t_base`.
         let mut numbering = Numbering::new(1.0 / self.cfg.fps);
         let mut clock: Option<(Instant, f64)> = None;
-        // Skipped frames of the sources replaced so far (reopens, loops).
+        // Skipped frames of the sources replaced so far (reopens, loops),
+        // less those a kept source had skipped before this pipeline.
         let mut skipped_before = 0;
+        let mut skipped_earlier = self.source.skipped_frames();
         while !self.stop.load(Ordering::Relaxed) {
             let got = match self.source.next_frame(&mut buf.frame) {
                 Ok(got) => got,
                 Err(e) if self.live && !self.stop.load(Ordering::Relaxed) => {
-                    skipped_before += self.source.skipped_frames();
+                    skipped_before += self.source.skipped_frames() - skipped_earlier;
+                    skipped_earlier = 0;
                     self.lost(&e);
                     // The reopened camera counts from 0: continue the run's
                     // frame numbers and time, as a loop does.
                     if let Some((i, t)) = numbering.restart() {
-                        (index_base, t_base) = (i, t);
+                        (self.index_base, self.t_base) = (i, t);
                     }
                     continue;
                 }
@@ -65,18 +105,19 @@ impl Capture {
             };
             if !got {
                 if !self.cfg.loop_ {
-                    return Ok(());
+                    return Ok(false);
                 }
                 let Some((i, t)) = numbering.restart() else {
-                    return Ok(());
+                    return Ok(false);
                 };
-                (index_base, t_base) = (i, t);
-                skipped_before += self.source.skipped_frames();
+                (self.index_base, self.t_base) = (i, t);
+                skipped_before += self.source.skipped_frames() - skipped_earlier;
+                skipped_earlier = 0;
                 self.source = (self.reopen)()?;
                 continue;
             }
-            buf.frame.index += index_base;
-            buf.frame.t += t_base;
+            buf.frame.index += self.index_base;
+            buf.frame.t += self.t_base;
             numbering.observe(buf.frame.index, buf.frame.t);
             if self.cfg.pace == Pace::Realtime && !self.live {
                 let (start, t0) = *clock.get_or_insert((Instant::now(), buf.frame.t));
@@ -84,7 +125,7 @@ impl Capture {
                 sleep_until(due, &self.stop);
             }
             self.stats.skipped_source.store(
-                skipped_before + self.source.skipped_frames(),
+                skipped_before + self.source.skipped_frames() - skipped_earlier,
                 Ordering::Relaxed,
             );
             self.stats.frames_in.fetch_add(1, Ordering::Relaxed);
@@ -96,11 +137,11 @@ impl Capture {
                 Err(_closed) => {
                     // Read while the pipeline stopped: in, never processed.
                     self.stats.dropped_capture.fetch_add(1, Ordering::Relaxed);
-                    return Ok(());
+                    return Ok(true);
                 }
             }
         }
-        Ok(())
+        Ok(true)
     }
 
     /// A live camera stopped: log, count, reopen with backoff until it is

@@ -3,7 +3,8 @@
 //! behind its own bounded drop-oldest queue; periodic stats; and the
 //! daemon loop that stops on SIGTERM/SIGINT (draining the sinks) and
 //! rebuilds the pipeline on SIGHUP with the re-read config, keeping the
-//! running one when the new config is bad.
+//! running one when the new config is bad, and the running source when the
+//! new config opens the same one.
 //!
 //! Design: `run` takes its signals as flags (mini-redis style), so tests
 //! and the binary drive it the same way. Threads: capture (may block in a
@@ -25,7 +26,7 @@ use crate::sink::{
 };
 use crate::source::{self, v4l2, FrameSource, SourceError};
 use crate::stage::Stage;
-use capture::{Capture, Numbering, Opener};
+use capture::{Capture, CaptureEnd, Handover, Numbering, Opener};
 use queue::DropQueue;
 use slot::{Captured, Policy, Slot, Take};
 use stats::Stats;
@@ -48,6 +49,9 @@ pub struct Parts {
     pub live: bool,
     pub detector: Box<dyn PersonDetector>,
     pub sinks: Vec<Box<dyn Sink>>,
+    /// A source kept from the previous pipeline: the offsets its frames
+    /// continue with (else they start at the carry's next frame).
+    pub resume: Option<(u64, f64)>,
 }
 
 /// Where a rebuilt pipeline continues: frame numbers, stream time and
@@ -86,9 +90,33 @@ pub fn open_source(cfg: &Config) -> Result<(Box<dyn FrameSource>, bool), SourceE
     Ok((source::open(&s.uri, s.fps)?, false))
 }
 
+/// Whether `b` opens the same source as `a` (the same device, file or
+/// pipe, asked for the same frames), so a reload can keep it running.
+pub fn same_source(a: &Config, b: &Config) -> bool {
+    let (Some(x), Some(y)) = (&a.source, &b.source) else {
+        return false;
+    };
+    (&x.uri, x.fps, x.format, x.buffers) == (&y.uri, y.fps, y.format, y.buffers)
+        && (a.camera.width, a.camera.height) == (b.camera.width, b.camera.height)
+}
+
 /// Opens the source, the detector and the sinks of `cfg`.
 pub fn build(cfg: &Config, append: bool) -> Result<Parts, Error> {
-    let (source, live) = open_source(cfg)?;
+    build_keeping(cfg, append, &mut None)
+}
+
+/// `build`, with the source taken from `kept` instead of opened when there
+/// is one; it is taken only once everything else is open, so a failed
+/// build leaves it for another.
+pub fn build_keeping(
+    cfg: &Config,
+    append: bool,
+    kept: &mut Option<Handover>,
+) -> Result<Parts, Error> {
+    let opened = match kept {
+        None => Some(open_source(cfg)?),
+        Some(_) => None,
+    };
     let c = cfg.clone();
     let reopen: Opener = Box::new(move || open_source(&c).map(|(s, _)| s));
     let detector = Box::new(Detector::new(&cfg.detector)?);
@@ -106,12 +134,18 @@ pub fn build(cfg: &Config, append: bool) -> Result<Parts, Error> {
     if let Some(c) = &cfg.sinks.can {
         sinks.push(Box::new(CanSink::open(c, append)?));
     }
+    let (source, live, resume) = match (opened, kept.take()) {
+        (Some((source, live)), _) => (source, live, None),
+        (None, Some(h)) => (h.source, h.live, Some((h.index_base, h.t_base))),
+        (None, None) => unreachable!("a source is either opened or kept"),
+    };
     Ok(Parts {
         source,
         reopen,
         live,
         detector,
         sinks,
+        resume,
     })
 }
 
@@ -120,7 +154,7 @@ pub struct Pipeline {
     slot: Arc<Slot>,
     stats: Arc<Stats>,
     health: Arc<SinkHealth>,
-    capture: JoinHandle<Result<(), SourceError>>,
+    capture: JoinHandle<CaptureEnd>,
     worker: JoinHandle<Result<WorkerEnd, Error>>,
     sinks: Vec<JoinHandle<()>>,
 }
@@ -148,6 +182,18 @@ pub struct Ended {
     pub carry: Carry,
     pub stats: stats::Snapshot,
     pub result: Result<(), Error>,
+    pub source: SourceAfter,
+}
+
+/// What became of the source when a pipeline stopped.
+#[derive(Debug)]
+pub enum SourceAfter {
+    /// Stopped mid-stream: a new pipeline can go on with it.
+    Kept(Handover),
+    /// The stream had ended (or failed).
+    Ended,
+    /// The capture thread was still blocked in a read at the deadline.
+    Busy,
 }
 
 impl Pipeline {
@@ -188,8 +234,8 @@ impl Pipeline {
             slot: slot.clone(),
             stats: stats.clone(),
             stop: stop.clone(),
-            index_base: carry.next_index,
-            t_base: carry.t_base,
+            index_base: parts.resume.map_or(carry.next_index, |r| r.0),
+            t_base: parts.resume.map_or(carry.t_base, |r| r.1),
         };
         let capture = std::thread::Builder::new()
             .name("capture".into())
@@ -259,6 +305,13 @@ impl Pipeline {
             ids_allocated: end.ids,
         };
         let sink_fatal = self.health.all_failed();
+        let (capture, source) = match capture {
+            Some(c) => (
+                Some(c.result),
+                c.handover.map_or(SourceAfter::Ended, SourceAfter::Kept),
+            ),
+            None => (None, SourceAfter::Busy),
+        };
         let result = match (capture, worker, sink_fatal) {
             (Some(Err(e)), _, _) => Err(e.into()),
             (_, Some(Err(e)), _) => Err(e),
@@ -272,6 +325,7 @@ impl Pipeline {
             carry,
             stats,
             result,
+            source,
         }
     }
 }
@@ -458,40 +512,61 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
             return finish(p.stop());
         }
         if signals.hup.swap(false, Ordering::Relaxed) {
-            let stdin = |c: &Config| c.source.as_ref().is_some_and(|s| s.uri == "y4m:-");
-            match Config::load_for_run(path) {
+            let new = match Config::load_for_run(path) {
+                Ok(new) => new,
                 Err(e) => {
                     tracing::error!("reload refused, the running config stays: {e}");
+                    continue;
                 }
-                Ok(_) if stdin(&cfg) => {
-                    tracing::error!(
-                        "reload refused, the running config stays: the source is stdin (y4m:-), \
-                         which cannot be opened again mid-stream; restart mocapd instead"
-                    );
-                }
-                Ok(new) => {
-                    systemd.reloading();
-                    let ended = p.stop_within(RELOAD_DEADLINE);
-                    log_final(&ended);
-                    ended.result?;
-                    let parts = match build(&new, true) {
-                        Ok(parts) => {
-                            cfg = new;
-                            parts
-                        }
-                        Err(e) => {
-                            tracing::error!("reload failed, restarting with the old config: {e}");
-                            build(&cfg, true)?
-                        }
-                    };
-                    p = Pipeline::start(&cfg, parts, ended.carry);
-                    tracing::info!(
-                        config = %path.display(),
-                        next_frame = ended.carry.next_index,
-                        "config reloaded, pipeline rebuilt"
-                    );
-                }
+            };
+            let keep = same_source(&cfg, &new);
+            let stdin = cfg.source.as_ref().is_some_and(|s| s.uri == "y4m:-");
+            if stdin && !keep {
+                tracing::error!(
+                    "reload refused, the running config stays: it changes the source (uri, fps, \
+                     format, buffers or the [camera] size), and stdin (y4m:-) cannot be opened \
+                     again mid-stream; restart mocapd for that"
+                );
+                continue;
             }
+            systemd.reloading();
+            let ended = p.stop_within(RELOAD_DEADLINE);
+            log_final(&ended);
+            ended.result?;
+            let mut kept = match ended.source {
+                SourceAfter::Kept(h) if keep => Some(h),
+                SourceAfter::Ended if keep => {
+                    tracing::info!("stream ended");
+                    systemd.stopping();
+                    return Ok(());
+                }
+                SourceAfter::Busy if stdin => {
+                    return Err(Error::io(
+                        "reload: the source y4m:- was still blocked in a read after 10 s and \
+                         cannot be opened again",
+                        std::io::Error::from(std::io::ErrorKind::TimedOut),
+                    ));
+                }
+                _ => None,
+            };
+            let reused = kept.is_some();
+            let parts = match build_keeping(&new, true, &mut kept) {
+                Ok(parts) => {
+                    cfg = new;
+                    parts
+                }
+                Err(e) => {
+                    tracing::error!("reload failed, restarting with the old config: {e}");
+                    build_keeping(&cfg, true, &mut kept)?
+                }
+            };
+            p = Pipeline::start(&cfg, parts, ended.carry);
+            tracing::info!(
+                config = %path.display(),
+                next_frame = ended.carry.next_index,
+                source = if reused { "kept" } else { "reopened" },
+                "config reloaded, pipeline rebuilt"
+            );
         }
         if p.is_finished() {
             systemd.stopping();

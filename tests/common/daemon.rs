@@ -15,9 +15,14 @@ pub fn dir(suite: &str, name: &str) -> PathBuf {
 }
 
 pub fn spawn(cfg: &Path) -> Child {
+    spawn_with(cfg, Stdio::null())
+}
+
+/// `spawn` with `stdin` for the daemon's standard input (a `y4m:-` feed).
+pub fn spawn_with(cfg: &Path, stdin: Stdio) -> Child {
     Command::new(env!("CARGO_BIN_EXE_mocapd"))
         .args(["run", "--config", &cfg.display().to_string()])
-        .stdin(Stdio::null())
+        .stdin(stdin)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
