@@ -80,6 +80,10 @@ impl FrameSource for ImageFolder {
         self.next += 1;
         Ok(true)
     }
+
+    fn rate(&self) -> Option<(u64, u64)> {
+        Some(super::rate_of(self.fps))
+    }
 }
 
 #[cfg(test)]

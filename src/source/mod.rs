@@ -50,6 +50,18 @@ pub trait FrameSource: Send {
     fn skipped_frames(&self) -> u64 {
         0
     }
+
+    /// The frame rate as a fraction (frames, seconds), when the source has
+    /// one: a Y4M header's `F` exactly (30000:1001), an image folder's fps.
+    fn rate(&self) -> Option<(u64, u64)> {
+        None
+    }
+}
+
+/// `fps` as a fraction to a thousandth of a frame (29.97 is 29970:1000);
+/// for rates that come as a decimal, not a Y4M `F` fraction.
+pub fn rate_of(fps: f64) -> (u64, u64) {
+    ((fps * 1000.0).round().max(1.0) as u64, 1000)
 }
 
 /// Opens the source named by `uri`; `fps` times an image folder's frames.

@@ -2,7 +2,10 @@
 //! 4:2:2, 4:4:4, mono; Y4M), packed YUYV 4:2:2 and semi-planar NV12 (V4L2
 //! cameras); BT.601 coefficients, limited (TV) or full range, in fixed-point
 //! integer arithmetic. One function (`put`) holds the arithmetic; the layouts
-//! differ only in where they find a pixel's Y, Cb and Cr.
+//! differ only in where they find a pixel's Y, Cb and Cr. The way back,
+//! interleaved RGB8 to planar Y'CbCr (`rgb_to_yuv`, for the Y4M stream of
+//! `mocapd render`), is the inverse matrix built from the same BT.601 luma
+//! weights and ranges.
 //!
 //! Design: kept scalar rather than taken from a SIMD crate, for now.
 //! Measured here (x86-64, release, the other core busy): YUYV 640x480 in
@@ -43,6 +46,17 @@ impl Chroma {
     }
 }
 
+/// BT.601 luma weights (Y' = KR R + KG G + KB B): every coefficient below,
+/// both ways, is built from these.
+const KR: f64 = 0.299;
+const KB: f64 = 0.114;
+const KG: f64 = 1.0 - KR - KB;
+
+/// The spans of Y' and of Cb/Cr in 8 bits: limited (TV) range puts Y' in
+/// 16..=235 and the chroma in 16..=240 around 128; full range uses 0..=255.
+const LIMITED_SPAN: (f64, f64) = (219.0, 224.0);
+const FULL_SPAN: (f64, f64) = (255.0, 255.0);
+
 /// Fixed-point (x 2^16) BT.601 coefficients: luma gain and offset, Cr->R,
 /// Cb->G, Cr->G, Cb->B.
 struct Coeffs {
@@ -54,27 +68,29 @@ struct Coeffs {
     cb_b: i32,
 }
 
+/// `v` x 2^16, rounded to nearest (halves away from zero).
 const fn fix(v: f64) -> i32 {
-    (v * 65536.0 + 0.5) as i32
+    if v >= 0.0 {
+        (v * 65536.0 + 0.5) as i32
+    } else {
+        -((-v * 65536.0 + 0.5) as i32)
+    }
 }
 
-const LIMITED: Coeffs = Coeffs {
-    y_gain: fix(255.0 / 219.0),
-    y_off: 16,
-    cr_r: fix(1.402 * 255.0 / 224.0),
-    cb_g: fix(0.344136 * 255.0 / 224.0),
-    cr_g: fix(0.714136 * 255.0 / 224.0),
-    cb_b: fix(1.772 * 255.0 / 224.0),
-};
+/// Y'CbCr -> RGB for the spans `(luma, chroma)` and the luma offset.
+const fn to_rgb((luma, chroma): (f64, f64), y_off: i32) -> Coeffs {
+    Coeffs {
+        y_gain: fix(255.0 / luma),
+        y_off,
+        cr_r: fix(2.0 * (1.0 - KR) * 255.0 / chroma),
+        cb_g: fix(2.0 * KB * (1.0 - KB) / KG * 255.0 / chroma),
+        cr_g: fix(2.0 * KR * (1.0 - KR) / KG * 255.0 / chroma),
+        cb_b: fix(2.0 * (1.0 - KB) * 255.0 / chroma),
+    }
+}
 
-const FULL: Coeffs = Coeffs {
-    y_gain: fix(1.0),
-    y_off: 0,
-    cr_r: fix(1.402),
-    cb_g: fix(0.344136),
-    cr_g: fix(0.714136),
-    cb_b: fix(1.772),
-};
+const LIMITED: Coeffs = to_rgb(LIMITED_SPAN, 16);
+const FULL: Coeffs = to_rgb(FULL_SPAN, 0);
 
 /// Converts a planar frame (`data` = Y plane, then Cb, then Cr) to RGB8 in
 /// `rgb` (resized to w*h*3). `full_range`: Y' in 0..=255 rather than 16..=235.
@@ -123,6 +139,88 @@ fn put(c: &Coeffs, y: u8, cb: u8, cr: u8, out: &mut [u8]) {
 
 fn clamp8(v: i32) -> u8 {
     ((v + 32768) >> 16).clamp(0, 255) as u8
+}
+
+/// Fixed-point (x 2^16) RGB -> Y'CbCr rows (the R, G, B weights of Y', Cb
+/// and Cr) and the luma offset: the inverse of `Coeffs` for the same spans.
+struct ToYuv {
+    y: [i32; 3],
+    cb: [i32; 3],
+    cr: [i32; 3],
+    y_off: i32,
+}
+
+const fn to_yuv((luma, chroma): (f64, f64), y_off: i32) -> ToYuv {
+    let (ys, cs) = (luma / 255.0, chroma / 255.0);
+    // Cb = (B - Y') / (2 (1 - KB)), Cr = (R - Y') / (2 (1 - KR)).
+    let (db, dr) = (2.0 * (1.0 - KB), 2.0 * (1.0 - KR));
+    ToYuv {
+        y: [fix(KR * ys), fix(KG * ys), fix(KB * ys)],
+        cb: [fix(-KR / db * cs), fix(-KG / db * cs), fix(0.5 * cs)],
+        cr: [fix(0.5 * cs), fix(-KG / dr * cs), fix(-KB / dr * cs)],
+        y_off,
+    }
+}
+
+const LIMITED_YUV: ToYuv = to_yuv(LIMITED_SPAN, 16);
+const FULL_YUV: ToYuv = to_yuv(FULL_SPAN, 0);
+
+/// One row of `ToYuv` applied to an RGB pixel (x 2^16, not rounded).
+#[inline(always)]
+fn dot(row: &[i32; 3], px: &[u8]) -> i64 {
+    row.iter()
+        .zip(px)
+        .map(|(&k, &v)| i64::from(k) * i64::from(v))
+        .sum()
+}
+
+/// `sum` / (`n` x 2^16) rounded, plus `off`, clamped to 8 bits.
+fn round8(sum: i64, n: i64, off: i32) -> u8 {
+    ((sum + n * 32768).div_euclid(n * 65536) + i64::from(off)).clamp(0, 255) as u8
+}
+
+/// Converts interleaved RGB8 (`rgb`, w*h*3 bytes) to a planar frame in `out`
+/// (resized to `chroma.frame_len`): the Y plane, then Cb, then Cr, laid out
+/// as `yuv_to_rgb` reads them. A subsampled chroma sample is the mean over
+/// its block (2x2 for 4:2:0, 2x1 for 4:2:2, cut at odd edges); mono writes
+/// only Y. `full_range`: Y' in 0..=255 rather than 16..=235.
+pub fn rgb_to_yuv(
+    rgb: &[u8],
+    w: usize,
+    h: usize,
+    chroma: Chroma,
+    full_range: bool,
+    out: &mut Vec<u8>,
+) {
+    assert_eq!(rgb.len(), w * h * 3, "RGB size");
+    let c = if full_range { &FULL_YUV } else { &LIMITED_YUV };
+    out.resize(chroma.frame_len(w, h), 0);
+    let (cw, ch) = chroma.chroma_size(w, h);
+    let (y_plane, rest) = out.split_at_mut(w * h);
+    let (cb_plane, cr_plane) = rest.split_at_mut(cw * ch);
+    for (y, px) in y_plane.iter_mut().zip(rgb.chunks_exact(3)) {
+        *y = round8(dot(&c.y, px), 1, c.y_off);
+    }
+    let (bw, bh) = match chroma {
+        Chroma::C420 => (2, 2),
+        Chroma::C422 => (2, 1),
+        Chroma::C444 | Chroma::Mono => (1, 1),
+    };
+    for cy in 0..ch {
+        for cx in 0..cw {
+            let (mut cb, mut cr, mut n) = (0, 0, 0);
+            for row in cy * bh..((cy + 1) * bh).min(h) {
+                for col in cx * bw..((cx + 1) * bw).min(w) {
+                    let px = &rgb[3 * (row * w + col)..3 * (row * w + col) + 3];
+                    cb += dot(&c.cb, px);
+                    cr += dot(&c.cr, px);
+                    n += 1;
+                }
+            }
+            cb_plane[cy * cw + cx] = round8(cb, n, 128);
+            cr_plane[cy * cw + cx] = round8(cr, n, 128);
+        }
+    }
 }
 
 /// A camera buffer too short for the frame it should hold, or rows closer
@@ -257,6 +355,76 @@ mod tests {
         assert_eq!(one(100, 128, 128, true), [100, 100, 100]);
         let blue = one(29, 255, 107, true);
         assert!(blue[2] >= 253 && blue[0] <= 2, "{blue:?}");
+    }
+
+    #[test]
+    fn coefficients_from_the_luma_weights_are_the_published_ones() {
+        // Built from KR and KB, the forward coefficients are the fixed-point
+        // values of BT.601's rounded decimals.
+        let published = |k: fn(f64) -> f64| {
+            [
+                fix(k(1.402)),
+                fix(k(0.344136)),
+                fix(k(0.714136)),
+                fix(k(1.772)),
+            ]
+        };
+        let row = |c: &Coeffs| [c.cr_r, c.cb_g, c.cr_g, c.cb_b];
+        assert_eq!(row(&LIMITED), published(|v| v * 255.0 / 224.0));
+        assert_eq!(row(&FULL), published(|v| v));
+        assert_eq!((LIMITED.y_gain, FULL.y_gain), (fix(255.0 / 219.0), 65536));
+    }
+
+    fn yuv1(rgb: [u8; 3], full: bool) -> [u8; 3] {
+        let mut out = Vec::new();
+        rgb_to_yuv(&rgb, 1, 1, Chroma::C444, full, &mut out);
+        [out[0], out[1], out[2]]
+    }
+
+    #[test]
+    fn rgb_to_yuv_gives_the_reference_colours() {
+        assert_eq!(yuv1([0, 0, 0], false), [16, 128, 128]);
+        assert_eq!(yuv1([255, 255, 255], false), [235, 128, 128]);
+        // The inverses of reference_colours' primaries.
+        assert_eq!(yuv1([255, 0, 0], false), [81, 90, 240]);
+        assert_eq!(yuv1([0, 255, 0], false), [145, 54, 34]);
+        assert_eq!(yuv1([0, 0, 255], false), [41, 240, 110]);
+        assert_eq!(yuv1([100, 100, 100], true), [100, 128, 128]);
+        assert_eq!(yuv1([0, 0, 255], true), [29, 255, 107]);
+    }
+
+    #[test]
+    fn rgb_to_yuv_and_back_is_within_two_levels() {
+        let rgb = pattern(3 * 16 * 9, 7);
+        for full in [false, true] {
+            let (mut yuv, mut back) = (Vec::new(), Vec::new());
+            rgb_to_yuv(&rgb, 16, 9, Chroma::C444, full, &mut yuv);
+            assert_eq!(yuv.len(), 3 * 16 * 9);
+            yuv_to_rgb(&yuv, 16, 9, Chroma::C444, full, &mut back);
+            let worst = (rgb.iter().zip(&back))
+                .map(|(&a, &b)| a.abs_diff(b))
+                .max()
+                .unwrap();
+            assert!(worst <= 2, "full={full}: {worst} levels");
+        }
+    }
+
+    #[test]
+    fn rgb_to_yuv_subsamples_by_block_means() {
+        // 3x2 to 4:2:0: chroma planes are 2x1; the left block is two red and
+        // two blue pixels, the right one (cut at the edge) white over black.
+        let (r, b, wh, k) = ([255, 0, 0], [0, 0, 255], [255; 3], [0; 3]);
+        let rgb = [r, b, wh, b, r, k].concat();
+        let mut out = Vec::new();
+        rgb_to_yuv(&rgb, 3, 2, Chroma::C420, false, &mut out);
+        assert_eq!(out.len(), Chroma::C420.frame_len(3, 2));
+        assert_eq!(out[..6], [81, 41, 235, 41, 81, 16]);
+        // Cb: mean of 90 and 240 (each twice); Cr: of 240 and 110. Grey: 128.
+        assert_eq!(out[6..], [165, 128, 175, 128]);
+        rgb_to_yuv(&rgb, 3, 2, Chroma::C422, false, &mut out);
+        assert_eq!(out.len(), 6 + 2 * 2 * 2);
+        rgb_to_yuv(&rgb, 3, 2, Chroma::Mono, false, &mut out);
+        assert_eq!(out, [81, 41, 235, 41, 81, 16]);
     }
 
     #[test]

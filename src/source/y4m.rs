@@ -23,6 +23,8 @@ pub struct Y4mSource<R> {
     chroma: Chroma,
     full_range: bool,
     fps: f64,
+    /// The header's `F` as integers (30 fps when it has none).
+    rate: (u64, u64),
     index: u64,
     line: Vec<u8>,
     planes: Vec<u8>,
@@ -49,12 +51,16 @@ impl<R: BufRead> Y4mSource<R> {
         }
         let text = String::from_utf8_lossy(&line[MAGIC.len()..line.len() - 1]).into_owned();
         let (mut w, mut h, mut fps, mut chroma, mut full_range) = (0, 0, 30.0, Chroma::C420, false);
+        let mut rate = (30, 1);
         for field in text.split_ascii_whitespace() {
             let (tag, value) = field.split_at(1);
             match tag {
                 "W" => w = value.parse().map_err(|_| bad(format!("bad width {field:?} in the header")))?,
                 "H" => h = value.parse().map_err(|_| bad(format!("bad height {field:?} in the header")))?,
-                "F" => fps = parse_rate(value).ok_or_else(|| bad(format!("bad frame rate {field:?} in the header")))?,
+                "F" => {
+                    fps = parse_rate(value).ok_or_else(|| bad(format!("bad frame rate {field:?} in the header")))?;
+                    rate = exact_rate(value).unwrap_or_else(|| super::rate_of(fps));
+                }
                 "C" => chroma = parse_chroma(value).ok_or_else(|| {
                     bad(format!(
                         "colour space {field:?} is not supported (8-bit C420jpeg, C420paldv, C420mpeg2, C420, C422, C444 or Cmono; convert with ffmpeg -pix_fmt yuv420p)"
@@ -80,6 +86,7 @@ impl<R: BufRead> Y4mSource<R> {
             chroma,
             full_range,
             fps,
+            rate,
             index: 0,
             line,
             planes: vec![0; chroma.frame_len(w, h)],
@@ -106,6 +113,12 @@ fn parse_rate(v: &str) -> Option<f64> {
     let (n, d) = v.split_once(':')?;
     let (n, d): (f64, f64) = (n.parse().ok()?, d.parse().ok()?);
     (n > 0.0 && d > 0.0 && (n / d).is_finite()).then(|| n / d)
+}
+
+/// `F30000:1001` as the integers it holds (None for decimals).
+fn exact_rate(v: &str) -> Option<(u64, u64)> {
+    let (n, d) = v.split_once(':')?;
+    Some((n.parse().ok()?, d.parse().ok()?))
 }
 
 fn parse_chroma(v: &str) -> Option<Chroma> {
@@ -164,6 +177,10 @@ impl<R: BufRead + Send> FrameSource for Y4mSource<R> {
         self.index += 1;
         Ok(true)
     }
+
+    fn rate(&self) -> Option<(u64, u64)> {
+        Some(self.rate)
+    }
 }
 
 #[cfg(test)]
@@ -198,6 +215,11 @@ mod tests {
         );
         let src = Y4mSource::new(&bytes[..], "y4m:test").unwrap();
         assert_eq!((src.size(), src.fps()), ((4, 2), 25.0));
+        assert_eq!(src.rate(), Some((25, 1)));
+        let ntsc = Y4mSource::new(&b"YUV4MPEG2 W4 H2 F30000:1001\n"[..], "y4m:t").unwrap();
+        assert_eq!(ntsc.rate(), Some((30000, 1001)));
+        let decimal = Y4mSource::new(&b"YUV4MPEG2 W4 H2 F29.97:1\n"[..], "y4m:t").unwrap();
+        assert_eq!(decimal.rate(), Some((29970, 1000)));
         let frames = read_all(&bytes).unwrap();
         assert_eq!(frames.len(), 2);
         assert_eq!((frames[1].index, frames[1].t), (1, 0.04));
