@@ -68,15 +68,17 @@ enum Command {
     /// Validates a config and prints every problem with its key path.
     CheckConfig { file: PathBuf },
     /// Draws the 2D keypoints, the fitted skeletons reprojected with their
-    /// ids and the floor grid over the frames of a file source, one PNG per
-    /// frame: a camera's calibration checked at a glance.
+    /// ids and the floor grid over the frames of a file source, as PNGs or
+    /// one Y4M stream: a camera's calibration checked at a glance.
     Render {
         #[arg(long)]
         config: PathBuf,
         /// y4m:PATH, y4m:- (stdin) or images:DIR.
         #[arg(long)]
         source: String,
-        /// The folder for frame_NNNNNN.png (created).
+        /// A folder for frame_NNNNNN.png (created); PATH.y4m for one
+        /// YUV4MPEG2 stream of the drawn frames; `-` for that stream on
+        /// stdout (`| ffplay -`, `| ffmpeg -i - -pix_fmt yuv420p out.mp4`).
         #[arg(long)]
         out: PathBuf,
         /// Draw every Nth frame (all are tracked).
@@ -174,14 +176,21 @@ fn run(cmd: Command, run_cfg: Option<Result<Config, ConfigError>>) -> Result<(),
             every,
         } => {
             let cfg = Config::load(&config)?;
+            let out = mocapd::render::Output::from_arg(&out);
             let (n, d) = mocapd::render::run(&cfg, &source, &out, every)?;
-            println!(
+            let summary = format!(
                 "{}: {n} frame(s) drawn: {} skeleton(s), {} detection(s), {} floor-grid segment(s)",
-                out.display(),
+                out.name(),
                 d.skeletons,
                 d.detections,
                 d.grid_segments
             );
+            // With the stream on stdout, nothing else may go there.
+            if out == mocapd::render::Output::Stdout {
+                eprintln!("{summary}");
+            } else {
+                println!("{summary}");
+            }
             Ok(())
         }
         Command::Probe { device } => {

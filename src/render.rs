@@ -1,11 +1,13 @@
 //! `mocapd render`: what mocapd sees, drawn over the frames of a source, as
-//! PNG snapshots. Per frame: the floor grid from the mounting config (0.5 m
-//! squares, so a wrong `height_m` or `pitch_deg` shows as a grid that does
-//! not lie on the floor), the detector's 2D keypoints (small white dots),
-//! and each fitted 3D skeleton reprojected through the camera model (bones
-//! and joints in a colour per id, the id in digits above the head). An
-//! installer checks a camera's calibration with it: the reprojected
-//! skeleton should cover the person and the grid the floor.
+//! PNG snapshots in a folder or as one YUV4MPEG2 stream (a `.y4m` file or
+//! stdout; `y4m_out`) to watch with ffplay or encode with ffmpeg. Per frame:
+//! the floor grid from the mounting config (0.5 m squares, so a wrong
+//! `height_m` or `pitch_deg` shows as a grid that does not lie on the
+//! floor), the detector's 2D keypoints (small white dots), and each fitted
+//! 3D skeleton reprojected through the camera model (bones and joints in a
+//! colour per id, the id in digits above the head). An installer checks a
+//! camera's calibration with it: the reprojected skeleton should cover the
+//! person and the grid the floor.
 //!
 //! The drawing primitives (a line, a disc, 3x5 digits) are a few lines
 //! each, written here rather than pulling in an imaging crate for them.
@@ -19,7 +21,10 @@ use crate::formats::{DetPerson, PoseFrame};
 use crate::source::{self, Frame};
 use crate::stage::Stage;
 use glam::{DVec2, DVec3};
-use std::path::Path;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+mod y4m_out;
 
 /// The COCO-17 bones drawn between reprojected joints.
 pub const BONES: [(usize, usize); 16] = [
@@ -231,15 +236,107 @@ pub fn draw(cv: &mut Canvas<'_>, cam: &Camera, dets: &[DetPerson], poses: &PoseF
     d
 }
 
+/// Where `mocapd render` puts the drawn frames (`--out`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Output {
+    /// A folder (created) of frame_000123.png files.
+    Pngs(PathBuf),
+    /// One YUV4MPEG2 stream in a file (its folder must exist).
+    Y4m(PathBuf),
+    /// That stream on stdout (`-`).
+    Stdout,
+}
+
+impl Output {
+    /// `-` is stdout, a path ending in `.y4m` a stream file, anything else
+    /// a folder of PNGs.
+    pub fn from_arg(arg: &Path) -> Output {
+        let bytes = arg.as_os_str().as_encoded_bytes();
+        if bytes == b"-" {
+            Output::Stdout
+        } else if bytes.len() >= 4 && bytes[bytes.len() - 4..].eq_ignore_ascii_case(b".y4m") {
+            Output::Y4m(arg.to_path_buf())
+        } else {
+            Output::Pngs(arg.to_path_buf())
+        }
+    }
+
+    /// For messages: the path, or `<stdout>`.
+    pub fn name(&self) -> String {
+        match self {
+            Output::Pngs(p) | Output::Y4m(p) => p.display().to_string(),
+            Output::Stdout => "<stdout>".into(),
+        }
+    }
+}
+
+/// An open output: a PNG folder or a Y4M stream.
+enum Sink {
+    Pngs(PathBuf),
+    Y4m(y4m_out::Y4mWriter<Box<dyn Write>>),
+}
+
+impl Sink {
+    /// Creates the folder, or the stream with its header (`w` x `h`, `rate`
+    /// frames per second as a fraction).
+    fn open(out: &Output, w: u32, h: u32, rate: (u64, u64)) -> Result<Sink, Error> {
+        let cannot = |e| Error::io(format!("render: cannot create {}", out.name()), e);
+        let stream: Box<dyn Write> = match out {
+            Output::Pngs(dir) => {
+                std::fs::create_dir_all(dir).map_err(cannot)?;
+                return Ok(Sink::Pngs(dir.clone()));
+            }
+            Output::Y4m(path) => {
+                Box::new(BufWriter::new(std::fs::File::create(path).map_err(cannot)?))
+            }
+            Output::Stdout => Box::new(BufWriter::with_capacity(1 << 16, std::io::stdout().lock())),
+        };
+        let writer = y4m_out::Y4mWriter::new(stream, w, h, rate);
+        Ok(Sink::Y4m(writer.map_err(|e| writing(out.name(), e))?))
+    }
+
+    fn frame(&mut self, frame: &Frame, out: &Output) -> Result<(), Error> {
+        match self {
+            Sink::Pngs(dir) => {
+                let path = dir.join(format!("frame_{:06}.png", frame.index));
+                image::save_buffer(
+                    &path,
+                    &frame.rgb,
+                    frame.width,
+                    frame.height,
+                    image::ExtendedColorType::Rgb8,
+                )
+                .map_err(|e| writing(path.display(), std::io::Error::other(e)))
+            }
+            Sink::Y4m(w) => w.frame(&frame.rgb).map_err(|e| writing(out.name(), e)),
+        }
+    }
+
+    fn finish(self, out: &Output) -> Result<(), Error> {
+        match self {
+            Sink::Pngs(_) => Ok(()),
+            Sink::Y4m(w) => w.finish().map(drop).map_err(|e| writing(out.name(), e)),
+        }
+    }
+}
+
+fn writing(what: impl std::fmt::Display, e: std::io::Error) -> Error {
+    Error::io(format!("render: writing {what}"), e)
+}
+
 /// `mocapd render`: every `every`-th frame of `uri` through the detector
-/// and the stage, one PNG per drawn frame in `out` (frame_000123.png).
-pub fn run(cfg: &Config, uri: &str, out: &Path, every: u64) -> Result<(u64, Drawn), Error> {
-    let mut src = source::open(uri, cfg.source.as_ref().map_or(30.0, |s| s.fps))?;
-    let mut det = Detector::new(&cfg.detector)?;
+/// and the stage, drawn, to `out`: one PNG per drawn frame, or one Y4M
+/// stream at the source's rate divided by `every`.
+pub fn run(cfg: &Config, uri: &str, out: &Output, every: u64) -> Result<(u64, Drawn), Error> {
+    let fps = cfg.source.as_ref().map_or(30.0, |s| s.fps);
+    let mut src = source::open(uri, fps)?;
     let cam = Camera::from_config(&cfg.camera);
+    // Opened before the detector loads, so a wrong --out fails at once.
+    let rate = src.rate().unwrap_or_else(|| source::rate_of(fps));
+    let rate = y4m_out::stream_rate(rate, every);
+    let mut sink = Sink::open(out, cam.width, cam.height, rate)?;
+    let mut det = Detector::new(&cfg.detector)?;
     let mut stage = Stage::new(cfg);
-    std::fs::create_dir_all(out)
-        .map_err(|e| Error::io(format!("render: cannot create {}", out.display()), e))?;
     let (mut frame, mut persons) = (Frame::default(), Vec::new());
     let (mut written, mut total) = (0, Drawn::default());
     while src.next_frame(&mut frame)? {
@@ -267,22 +364,10 @@ pub fn run(cfg: &Config, uri: &str, out: &Path, every: u64) -> Result<(u64, Draw
         total.grid_segments += d.grid_segments;
         total.detections += d.detections;
         total.skeletons += d.skeletons;
-        let path = out.join(format!("frame_{:06}.png", frame.index));
-        image::save_buffer(
-            &path,
-            &frame.rgb,
-            frame.width,
-            frame.height,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| {
-            Error::io(
-                format!("render: writing {}", path.display()),
-                std::io::Error::other(e),
-            )
-        })?;
+        sink.frame(&frame, out)?;
         written += 1;
     }
+    sink.finish(out)?;
     Ok((written, total))
 }
 
