@@ -141,7 +141,7 @@ fn main() -> ExitCode {
         0 => 0,
         v => v.saturating_add(base),
     };
-    logging::init(logging::filter(verbose, &level), format);
+    logging::init(verbose, &level, format);
     match run(cli.command, run_cfg) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

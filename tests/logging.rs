@@ -142,3 +142,42 @@ fn a_bad_level_is_a_config_error_naming_the_key() {
     let err = check("level = \"loud\"\n");
     assert!(err.contains("log.level = \"loud\""), "{err}");
 }
+
+#[test]
+fn a_reload_applies_a_new_log_level() {
+    let d = daemon::dir("logging", "reload");
+    let (cfg, out) = (d.join("run.toml"), d.join("poses.jsonl"));
+    let clip = Path::new(env!("CARGO_MANIFEST_DIR")).join(CLIP);
+    let text = |level: &str| {
+        format!(
+            "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\n\
+             [source]\nuri = \"y4m:{}\"\nloop = true\n\
+             [pipeline]\nstats_interval_s = 0.2\n\
+             [sinks.jsonl]\npath = \"{}\"\n[log]\nlevel = \"{level}\"\n",
+            clip.display(),
+            out.display()
+        )
+    };
+    std::fs::write(&cfg, text("warn")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_mocapd"))
+        .args(["run", "--config", &cfg.display().to_string()])
+        .env_remove("RUST_LOG")
+        .env_remove("JOURNAL_STREAM")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("mocapd runs");
+    daemon::wait_lines(&out, 10);
+    std::fs::write(&cfg, text("info")).unwrap();
+    daemon::signal(&child, "HUP");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let n = daemon::lines(&out).len();
+    daemon::wait_lines(&out, n + 10);
+    daemon::signal(&child, "TERM");
+    assert!(child.wait().unwrap().success());
+    let err = daemon::stderr_of(child);
+    // At warn nothing of the start was logged; after the reload, info is.
+    assert!(!err.contains("mocapd running"), "{err}");
+    let changed = err.find("log level changed").expect(&err);
+    assert!(err[changed..].contains("config reloaded"), "{err}");
+    assert!(err[changed..].contains("stats: in"), "{err}");
+}

@@ -552,6 +552,7 @@ pub fn run(path: &Path, cfg: Config, signals: &Signals) -> Result<(), Error> {
             let reused = kept.is_some();
             let parts = match build_keeping(&new, true, &mut kept) {
                 Ok(parts) => {
+                    crate::logging::reloaded(&cfg.log, &new.log);
                     cfg = new;
                     parts
                 }
