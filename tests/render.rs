@@ -4,15 +4,15 @@
 //! same frames as one Y4M stream, to a file or stdout, read back with our
 //! own reader; an output file in a missing folder is refused naming it.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 mod common;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-#[test]
-fn render_draws_the_tracked_man_and_the_floor_grid() {
-    let d = std::env::temp_dir().join(format!("mocapd-render-{}", std::process::id()));
+/// A fresh scratch folder, a carphone camera config in it, and the clip.
+fn scratch(name: &str) -> (PathBuf, PathBuf, String) {
+    let d = std::env::temp_dir().join(format!("mocapd-render-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     let cfg = d.join("cam.toml");
@@ -21,12 +21,13 @@ fn render_draws_the_tracked_man_and_the_floor_grid() {
         "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\nheight_m = 1.2\npitch_deg = 10.0\n",
     )
     .unwrap();
-    let clip = format!(
-        "y4m:{}",
-        Path::new(ROOT)
-            .join("target/clips/carphone_pristine.y4m")
-            .display()
-    );
+    let clip = Path::new(ROOT).join("target/clips/carphone_pristine.y4m");
+    (d, cfg, format!("y4m:{}", clip.display()))
+}
+
+#[test]
+fn render_draws_the_tracked_man_and_the_floor_grid() {
+    let (d, cfg, clip) = scratch("png");
     let out = d.join("png");
     let render = |every: &str| {
         let (cfg, out) = (cfg.display().to_string(), out.display().to_string());
@@ -84,21 +85,7 @@ fn render_draws_the_tracked_man_and_the_floor_grid() {
 #[test]
 fn render_streams_y4m_to_a_file_and_to_stdout() {
     use mocapd::source::{y4m::Y4mSource, Frame, FrameSource};
-    let d = std::env::temp_dir().join(format!("mocapd-render-y4m-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let cfg = d.join("cam.toml");
-    std::fs::write(
-        &cfg,
-        "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\nheight_m = 1.2\npitch_deg = 10.0\n",
-    )
-    .unwrap();
-    let clip = format!(
-        "y4m:{}",
-        Path::new(ROOT)
-            .join("target/clips/carphone_pristine.y4m")
-            .display()
-    );
+    let (d, cfg, clip) = scratch("y4m");
     let render = |out: &str| {
         let cfg = cfg.display().to_string();
         let args = [
