@@ -108,12 +108,6 @@ fn row(name: &str, size: u32, threads: u32, s: &Stages) -> f64 {
     m(&total)
 }
 
-/// COCO OKS sigmas (keypoint localisation spread) per keypoint.
-const OKS_SIGMAS: [f64; 17] = [
-    0.026, 0.025, 0.025, 0.035, 0.035, 0.079, 0.079, 0.072, 0.072, 0.062, 0.062, 0.107, 0.107,
-    0.087, 0.087, 0.089, 0.089,
-];
-
 /// FP32 against INT8 on the same frames: for the best person of each frame
 /// both find, the mean distance of keypoints both see (frame pixels), the
 /// object keypoint similarity (the FP32 keypoints as truth, box area as
@@ -160,17 +154,8 @@ fn agreement(size: u32) -> Result<(), String> {
             };
             if !seen.is_empty() {
                 dists.push(seen.iter().map(|&k| d(k)).sum::<f64>() / seen.len() as f64);
-                // Object scale: the area of the FP32 keypoints' bounding box.
-                let span = |axis: usize| {
-                    let v = seen.iter().map(|&k| a.keypoints[k][axis]);
-                    v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
-                };
-                let area = (span(0) * span(1)).max(32.0 * 32.0);
-                let o = seen
-                    .iter()
-                    .map(|&k| (-d(k).powi(2) / (2.0 * area * (2.0 * OKS_SIGMAS[k]).powi(2))).exp())
-                    .sum::<f64>()
-                    / seen.len() as f64;
+            }
+            if let Some((o, _)) = mocapd::coco::oks(&a.keypoints, &b.keypoints, 0.3) {
                 oks.push(o);
             }
         }

@@ -50,6 +50,43 @@ pub fn mid_hip(points: &[glam::DVec3; NUM_KEYPOINTS]) -> glam::DVec3 {
     (points[LEFT_HIP] + points[RIGHT_HIP]) * 0.5
 }
 
+/// COCO's per-keypoint OKS sigmas (how far annotators spread on each).
+pub const OKS_SIGMAS: [f64; NUM_KEYPOINTS] = [
+    0.026, 0.025, 0.025, 0.035, 0.035, 0.079, 0.079, 0.072, 0.072, 0.062, 0.062, 0.107, 0.107,
+    0.087, 0.087, 0.089, 0.089,
+];
+
+/// Object keypoint similarity of two sets of 2D keypoints `[u, v, conf]`
+/// over those both see (confidence above `min_conf`), `a` taken as the
+/// truth: the mean of exp(-d^2 / (2 area (2 sigma)^2)), with the area of
+/// `a`'s shared keypoints' bounding box (at least 32 x 32 px) as the object
+/// scale. Also the number of shared keypoints; None when there are none.
+pub fn oks(
+    a: &[[f64; 3]; NUM_KEYPOINTS],
+    b: &[[f64; 3]; NUM_KEYPOINTS],
+    min_conf: f64,
+) -> Option<(f64, usize)> {
+    let shared = || (0..NUM_KEYPOINTS).filter(|&k| a[k][2] > min_conf && b[k][2] > min_conf);
+    let n = shared().count();
+    if n == 0 {
+        return None;
+    }
+    let span = |axis: usize| {
+        let (lo, hi) = shared().fold((f64::MAX, f64::MIN), |(lo, hi), k| {
+            (lo.min(a[k][axis]), hi.max(a[k][axis]))
+        });
+        hi - lo
+    };
+    let area = (span(0) * span(1)).max(32.0 * 32.0);
+    let sum: f64 = shared()
+        .map(|k| {
+            let d2 = (a[k][0] - b[k][0]).powi(2) + (a[k][1] - b[k][1]).powi(2);
+            (-d2 / (2.0 * area * (2.0 * OKS_SIGMAS[k]).powi(2))).exp()
+        })
+        .sum();
+    Some((sum / n as f64, n))
+}
+
 /// The 12 body joints (shoulders to ankles) used for MPJPE.
 pub const BODY_JOINTS: [usize; 12] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
 
