@@ -78,6 +78,21 @@ pub struct DetectorConfig {
     /// "cpu". One the library lacks is skipped with a warning; the CPU is
     /// always the last resort.
     pub providers: Vec<String>,
+    /// Tiled inference for crowds and far people: "off", "auto", "always".
+    pub tiles: crate::detect::tiles::TileMode,
+    /// Tiles across and down.
+    pub tile_grid: [u32; 2],
+    /// Neighbouring tiles' overlap, a fraction of a tile's side.
+    pub tile_overlap: f64,
+    /// Inferences a frame at most, the full-frame pass included; a grid
+    /// with more tiles is swept over several frames.
+    pub max_inferences: u32,
+    /// auto: a sweep of the tiles every this many frames (0 = none), for far
+    /// people the full frame misses altogether.
+    pub tile_every: u32,
+    /// auto: tiles run while someone is shorter than this in the full
+    /// frame's model input (px).
+    pub tile_below_px: f64,
 }
 
 /// The execution providers `detector.providers` may name.
@@ -95,6 +110,27 @@ impl Default for DetectorConfig {
             warmup: 2,
             ort_library: String::new(),
             providers: vec!["cpu".into()],
+            tiles: crate::detect::tiles::TileMode::Auto,
+            tile_grid: [2, 2],
+            tile_overlap: 0.25,
+            max_inferences: 3,
+            tile_every: 30,
+            tile_below_px: 48.0,
+        }
+    }
+}
+
+impl DetectorConfig {
+    /// The tile settings of this config.
+    pub fn tile_settings(&self) -> crate::detect::tiles::TileSettings {
+        crate::detect::tiles::TileSettings {
+            mode: self.tiles,
+            cols: self.tile_grid[0],
+            rows: self.tile_grid[1],
+            overlap: self.tile_overlap,
+            max_inferences: self.max_inferences,
+            every: self.tile_every,
+            below_px: self.tile_below_px,
         }
     }
 }
@@ -489,6 +525,12 @@ impl DetectorConfig {
         }
         unit(p, "detector.min_score", d.min_score);
         range_u(p, "detector.threads", d.threads, 1, 64);
+        range_u(p, "detector.tile_grid[0]", d.tile_grid[0], 1, 4);
+        range_u(p, "detector.tile_grid[1]", d.tile_grid[1], 1, 4);
+        range_f(p, "detector.tile_overlap", d.tile_overlap, 0.0, 0.5);
+        range_u(p, "detector.max_inferences", d.max_inferences, 1, 17);
+        range_u(p, "detector.tile_every", d.tile_every, 0, 100_000);
+        range_f(p, "detector.tile_below_px", d.tile_below_px, 0.0, 1024.0);
         range_u(p, "detector.warmup", d.warmup, 0, 100);
         if !["disable", "basic", "extended", "all"].contains(&d.optimization.as_str()) {
             p.push(format!(

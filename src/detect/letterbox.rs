@@ -2,8 +2,10 @@
 //! square input (aspect kept, placed top-left, the rest padded black),
 //! resized with SIMD by `fast_image_resize` (bilinear interpolation without
 //! antialiasing, as models/common.py calibrated the INT8 model), into the
-//! model's int32 RGB tensor. Every buffer is kept across frames.
+//! model's int32 RGB tensor; a tile (a part of the frame) the same way.
+//! Every buffer is kept across frames.
 
+use super::tiles::Rect;
 use crate::source::Frame;
 use fast_image_resize::images::{Image, ImageRef};
 use fast_image_resize::{FilterType, PixelType, ResizeAlg, ResizeOptions, Resizer};
@@ -66,15 +68,35 @@ impl Letterbox {
     /// Fills `self.input` from `frame`, placed at the top-left of the input
     /// (padding bottom and right), as the models were calibrated.
     pub fn prepare(&mut self, frame: &Frame) -> Result<Mapping, LetterboxError> {
-        let (w, h) = (frame.width, frame.height);
-        if w == 0 || h == 0 || frame.rgb.len() != (w as usize) * (h as usize) * 3 {
+        self.prepare_region(frame, None)
+    }
+
+    /// `prepare` of a part of the frame (a tile), letterboxed the same way;
+    /// the mapping gives frame pixels.
+    pub fn prepare_region(
+        &mut self,
+        frame: &Frame,
+        region: Option<Rect>,
+    ) -> Result<Mapping, LetterboxError> {
+        let (fw, fh) = (frame.width, frame.height);
+        if fw == 0 || fh == 0 || frame.rgb.len() != (fw as usize) * (fh as usize) * 3 {
             return Err(LetterboxError::BadFrame {
                 index: frame.index,
-                width: w,
-                height: h,
+                width: fw,
+                height: fh,
                 len: frame.rgb.len(),
             });
         }
+        let r = region.unwrap_or(Rect {
+            x: 0,
+            y: 0,
+            w: fw,
+            h: fh,
+        });
+        let (w, h) = (
+            r.w.min(fw - r.x.min(fw)).max(1),
+            r.h.min(fh - r.y.min(fh)).max(1),
+        );
         let s = self.size;
         let scale = s as f64 / w.max(h) as f64;
         let rw = ((w as f64 * scale).round() as u32).clamp(1, s);
@@ -84,11 +106,17 @@ impl Letterbox {
             index: frame.index,
             message: e.to_string(),
         };
-        let src = ImageRef::new(w, h, &frame.rgb, PixelType::U8x3).map_err(|e| resize_err(&e))?;
+        let src = ImageRef::new(fw, fh, &frame.rgb, PixelType::U8x3).map_err(|e| resize_err(&e))?;
         let mut dst = Image::from_slice_u8(rw, rh, &mut self.resized, PixelType::U8x3)
             .map_err(|e| resize_err(&e))?;
+        let options = if region.is_some() {
+            self.options
+                .crop(r.x as f64, r.y as f64, w as f64, h as f64)
+        } else {
+            self.options
+        };
         self.resizer
-            .resize(&src, &mut dst, &self.options)
+            .resize(&src, &mut dst, &options)
             .map_err(|e| resize_err(&e))?;
         let (ox, oy) = (0, 0);
         self.input.fill(0);
@@ -102,15 +130,17 @@ impl Letterbox {
                 *d = v as i32;
             }
         }
+        // Exact along the longer side, which fills the input.
+        let scale = if w >= h {
+            rw as f64 / w as f64
+        } else {
+            rh as f64 / h as f64
+        };
+        // input = (frame - region origin) * scale + offset
         Ok(Mapping {
-            // Exact along the longer side, which fills the input.
-            scale: if w >= h {
-                rw as f64 / w as f64
-            } else {
-                rh as f64 / h as f64
-            },
-            pad_x: ox as f64,
-            pad_y: oy as f64,
+            scale,
+            pad_x: ox as f64 - r.x as f64 * scale,
+            pad_y: oy as f64 - r.y as f64 * scale,
         })
     }
 }
@@ -165,5 +195,28 @@ mod tests {
         bad.rgb.truncate(7);
         let e = lb.prepare(&bad).unwrap_err().to_string();
         assert!(e.contains("frame 4") && e.contains("10x10"), "{e}");
+    }
+
+    #[test]
+    fn a_tile_is_letterboxed_and_maps_back_to_frame_pixels() {
+        let mut lb = Letterbox::new(256);
+        let f = frame(640, 480);
+        let r = Rect {
+            x: 300,
+            y: 100,
+            w: 320,
+            h: 240,
+        };
+        let m = lb.prepare_region(&f, Some(r)).unwrap();
+        assert!((m.scale - 0.8).abs() < 1e-12, "{m:?}");
+        // The tile's corner is the input's, and input pixels map into the tile.
+        let (u, v) = m.to_frame(0.0, 0.0);
+        assert!((u - 300.0).abs() < 1e-9 && (v - 100.0).abs() < 1e-9);
+        let (u, v) = m.to_frame(128.0, 96.0);
+        assert!((u - 460.0).abs() < 1e-9 && (v - 220.0).abs() < 1e-9);
+        // Red follows frame x: input x 128 is frame x 460.
+        let at = |x: u32, y: u32| &lb.input[((y * 256 + x) * 3) as usize..][..3];
+        assert!((at(128, 96)[0] - 460 % 256).abs() <= 2, "{:?}", at(128, 96));
+        assert_eq!(at(128, 200), [0, 0, 0], "band below the 4:3 tile");
     }
 }

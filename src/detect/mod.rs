@@ -1,10 +1,12 @@
 //! The 2D detector: MoveNet MultiPose through ONNX Runtime. Pre-processing
-//! (letterbox), output decoding, the model manifest, and the session.
+//! (letterbox), output decoding, the model manifest, the session, and
+//! tiled inference for crowds and far people.
 
 pub mod decode;
 pub mod letterbox;
 pub mod manifest;
 pub mod session;
+pub mod tiles;
 
 pub use session::{DetectError, Detector, Timing};
 

@@ -1,11 +1,13 @@
 //! The ONNX Runtime session of the detector: finding and loading the shared
 //! library (`ort` with `load-dynamic`), checking the model against its
-//! manifest and its expected input/output, warm-up, and one inference per
-//! frame with the timing of each stage.
+//! manifest and its expected input/output, warm-up, and the inferences of
+//! a frame (the full frame, then the tiles `tiles::TilePlan` chooses,
+//! merged) with the timing of each stage.
 
 use super::decode::{decode, MAX_PERSONS, PERSON_STRIDE};
-use super::letterbox::{Letterbox, LetterboxError};
+use super::letterbox::{Letterbox, LetterboxError, Mapping};
 use super::manifest;
+use super::tiles::{self, Rect, TilePlan};
 use crate::config::DetectorConfig;
 use crate::formats::DetPerson;
 use crate::source::Frame;
@@ -29,12 +31,20 @@ pub enum DetectError {
     Letterbox(#[from] LetterboxError),
 }
 
-/// Time spent per stage of one frame, nanoseconds.
+/// Time spent per stage of one frame (nanoseconds, over all its passes),
+/// and what the passes found.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Timing {
     pub preprocess_ns: u64,
     pub inference_ns: u64,
     pub decode_ns: u64,
+    /// Inferences run: 1, plus the tiles.
+    pub passes: u32,
+    /// Why tiles ran, if they did.
+    pub tiled: Option<tiles::Why>,
+    /// A pass returned as many persons as the model can (six), so someone
+    /// may be missing: the full frame with no tiles after it, or a tile.
+    pub saturated: bool,
 }
 
 /// Where libonnxruntime is looked for, in order: the config key,
@@ -123,6 +133,10 @@ pub struct Detector {
     letterbox: Letterbox,
     min_score: f64,
     model: String,
+    plan: TilePlan,
+    /// The tiles of the frame, and their detections, kept across frames.
+    chosen: Vec<Rect>,
+    extra: Vec<DetPerson>,
 }
 
 fn optimization(level: &str) -> GraphOptimizationLevel {
@@ -173,6 +187,9 @@ impl Detector {
             letterbox: Letterbox::new(cfg.input_size),
             min_score: cfg.min_score,
             model: cfg.model.clone(),
+            plan: TilePlan::new(cfg.tile_settings()),
+            chosen: Vec::new(),
+            extra: Vec::new(),
         };
         let blank = Frame {
             width: cfg.input_size,
@@ -192,14 +209,52 @@ impl Detector {
         &self.model
     }
 
-    /// Appends the persons found in `frame` to `out`, in frame pixels.
+    /// Appends the persons found in `frame` to `out`, in frame pixels: the
+    /// full-frame pass, then the tiles the plan chooses, merged into it.
     pub fn detect(
         &mut self,
         frame: &Frame,
         out: &mut Vec<DetPerson>,
     ) -> Result<Timing, DetectError> {
+        let mut timing = Timing::default();
+        let start = out.len();
+        let (map, n) = self.pass(frame, None, out, &mut timing)?;
+        let mut chosen = std::mem::take(&mut self.chosen);
+        chosen.clear();
+        let (tiles, why) = self
+            .plan
+            .choose(frame.width, frame.height, &out[start..], map.scale);
+        chosen.extend_from_slice(tiles);
+        timing.tiled = why;
+        timing.saturated = n >= MAX_PERSONS && chosen.is_empty();
+        if !chosen.is_empty() {
+            let mut extra = std::mem::take(&mut self.extra);
+            extra.clear();
+            for &tile in &chosen {
+                let (_, n) = self.pass(frame, Some(tile), &mut extra, &mut timing)?;
+                timing.saturated |= n >= MAX_PERSONS;
+            }
+            let t = Instant::now();
+            let added = tiles::merge(out, start, &mut extra);
+            self.plan.found(added > 0);
+            timing.decode_ns += t.elapsed().as_nanos() as u64;
+            self.extra = extra;
+        }
+        self.chosen = chosen;
+        Ok(timing)
+    }
+
+    /// One inference on `region` (the whole frame when None): its persons
+    /// appended to `out`, the mapping and how many it found.
+    fn pass(
+        &mut self,
+        frame: &Frame,
+        region: Option<Rect>,
+        out: &mut Vec<DetPerson>,
+        timing: &mut Timing,
+    ) -> Result<(Mapping, usize), DetectError> {
         let t0 = Instant::now();
-        let map = self.letterbox.prepare(frame)?;
+        let map = self.letterbox.prepare_region(frame, region)?;
         let s = self.letterbox.size() as usize;
         let t1 = Instant::now();
         let infer_err = |e: ort::Error| DetectError::Inference {
@@ -221,13 +276,14 @@ impl Detector {
                 ),
             });
         }
+        let before = out.len();
         decode(data, s as u32, &map, self.min_score, out);
         let t3 = Instant::now();
-        Ok(Timing {
-            preprocess_ns: (t1 - t0).as_nanos() as u64,
-            inference_ns: (t2 - t1).as_nanos() as u64,
-            decode_ns: (t3 - t2).as_nanos() as u64,
-        })
+        timing.preprocess_ns += (t1 - t0).as_nanos() as u64;
+        timing.inference_ns += (t2 - t1).as_nanos() as u64;
+        timing.decode_ns += (t3 - t2).as_nanos() as u64;
+        timing.passes += 1;
+        Ok((map, out.len() - before))
     }
 }
 

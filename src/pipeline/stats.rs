@@ -41,6 +41,14 @@ pub struct Stats {
     /// Frames the source read but could not deliver (damaged camera frames).
     pub skipped_source: AtomicU64,
     pub persons: AtomicU64,
+    /// Detector inferences (a frame's full pass and its tiles).
+    pub inferences: AtomicU64,
+    /// Frames the detector also ran tiles on.
+    pub tiled_frames: AtomicU64,
+    /// Frames where a pass returned the model's maximum of persons.
+    pub detector_saturated: AtomicU64,
+    /// Frames with someone not tracked because `tracking.max_persons` were.
+    pub over_max_persons: AtomicU64,
     detect_ns: AtomicU64,
     track_ns: AtomicU64,
     latency: [AtomicU64; BUCKETS],
@@ -82,6 +90,10 @@ pub struct Snapshot {
     pub skipped_source: u64,
     pub persons: u64,
     pub ids: Vec<u32>,
+    pub inferences: u64,
+    pub tiled_frames: u64,
+    pub detector_saturated: u64,
+    pub over_max_persons: u64,
     /// Capture to publish, over the interval; null without published frames.
     pub latency_p50_ms: Option<f64>,
     pub latency_p99_ms: Option<f64>,
@@ -104,6 +116,10 @@ impl Stats {
             reopen_attempts: AtomicU64::new(0),
             skipped_source: AtomicU64::new(0),
             persons: AtomicU64::new(0),
+            inferences: AtomicU64::new(0),
+            tiled_frames: AtomicU64::new(0),
+            detector_saturated: AtomicU64::new(0),
+            over_max_persons: AtomicU64::new(0),
             detect_ns: AtomicU64::new(0),
             track_ns: AtomicU64::new(0),
             latency: std::array::from_fn(|_| AtomicU64::new(0)),
@@ -166,6 +182,10 @@ impl Stats {
             skipped_source: self.skipped_source.load(Relaxed),
             persons: self.persons.load(Relaxed),
             ids: self.ids.lock().unwrap_or_else(|e| e.into_inner()).clone(),
+            inferences: self.inferences.load(Relaxed),
+            tiled_frames: self.tiled_frames.load(Relaxed),
+            detector_saturated: self.detector_saturated.load(Relaxed),
+            over_max_persons: self.over_max_persons.load(Relaxed),
             latency_p50_ms: quantile_ms(&counts, 0.5),
             latency_p99_ms: quantile_ms(&counts, 0.99),
             detect_ms: per_frame(&self.detect_ns),
@@ -240,7 +260,32 @@ impl Snapshot {
             } else {
                 String::new()
             }
-        )
+        ) + &self.crowd_line()
+    }
+
+    /// What the count may miss, when anything: saturated detector passes and
+    /// people beyond `tracking.max_persons`; and the tiles run.
+    fn crowd_line(&self) -> String {
+        let mut l = String::new();
+        if self.tiled_frames > 0 {
+            l += &format!(
+                "; tiles on {} frame(s), {} inferences",
+                self.tiled_frames, self.inferences
+            );
+        }
+        if self.detector_saturated > 0 {
+            l += &format!(
+                "; detector saturated on {} frame(s)",
+                self.detector_saturated
+            );
+        }
+        if self.over_max_persons > 0 {
+            l += &format!(
+                "; {} frame(s) with more people than tracking.max_persons",
+                self.over_max_persons
+            );
+        }
+        l
     }
 }
 

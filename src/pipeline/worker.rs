@@ -23,6 +23,8 @@ pub struct Worker {
     /// The `[camera]` size every frame must have.
     pub camera: (u32, u32),
     persons: Vec<DetPerson>,
+    /// The tracker's refused births so far (births_refused_full).
+    refused: u64,
 }
 
 impl Worker {
@@ -39,7 +41,10 @@ impl Worker {
             queues,
             stats,
             camera,
-            persons: Vec::with_capacity(crate::detect::decode::MAX_PERSONS),
+            // Six a pass, and a frame has at most 17 passes (the full frame
+            // and up to 16 tiles).
+            persons: Vec::with_capacity(crate::detect::decode::MAX_PERSONS * 17),
+            refused: 0,
         }
     }
 
@@ -58,10 +63,11 @@ impl Worker {
         }
         self.persons.clear();
         let t0 = Instant::now();
-        self.detector.detect(f, &mut self.persons)?;
+        let timing = self.detector.detect(f, &mut self.persons)?;
         let t1 = Instant::now();
         self.stage.process(f.index, f.t, &self.persons);
         let t2 = Instant::now();
+        self.crowd(&timing, f.index);
         let (poses, events) = (self.stage.poses(), self.stage.events());
         for (i, q) in self.queues.iter().enumerate() {
             // Entries come with no events (the sink clears them before it
@@ -89,6 +95,37 @@ impl Worker {
         self.stats
             .processed(t1 - t0, t2 - t1, poses.persons.iter().map(|p| p.id));
         Ok(())
+    }
+
+    /// Counts tiles, saturated passes and persons beyond the tracker's
+    /// capacity, and says so in the log the first time each happens.
+    fn crowd(&mut self, timing: &crate::detect::Timing, frame: u64) {
+        let s = &self.stats;
+        s.inferences
+            .fetch_add(u64::from(timing.passes.max(1)), Ordering::Relaxed);
+        if timing.tiled.is_some() {
+            s.tiled_frames.fetch_add(1, Ordering::Relaxed);
+        }
+        if timing.saturated && s.detector_saturated.fetch_add(1, Ordering::Relaxed) == 0 {
+            tracing::warn!(
+                frame,
+                "detector saturated: a pass found the model's maximum of {} persons, so people \
+                 may be missing from the count (detector.tiles = \"auto\" or \"always\" with a \
+                 larger detector.max_inferences looks closer); counted in the stats as \
+                 detector_saturated",
+                crate::detect::decode::MAX_PERSONS
+            );
+        }
+        let refused = self.stage.tracker().stats.births_refused_full;
+        let full = refused > self.refused;
+        self.refused = refused;
+        if full && s.over_max_persons.fetch_add(1, Ordering::Relaxed) == 0 {
+            tracing::warn!(
+                frame,
+                "more people in view than tracking.max_persons: new persons are not tracked \
+                 while it is full; counted in the stats as over_max_persons"
+            );
+        }
     }
 
     /// Hands every sink with room in its queue a stats snapshot.
