@@ -22,7 +22,8 @@ every damaged frame is logged as resynchronised; every reload is done;
 poses come back over MQTT after each broker restart and over the UART after
 each reopen; and RSS grows by less than --rss-budget-mb after the warm-up.
 The report goes to stdout and to OUT/report.md, the samples to
-OUT/samples.csv, mocapd's log to OUT/mocapd.log.
+OUT/samples.csv, the faults' times to OUT/events.txt, mocapd's log to
+OUT/mocapd.log.
 """
 
 import argparse
@@ -291,6 +292,7 @@ def main():
 
     samples, next_sample, next_hup, hups = [], SAMPLE_S, a.hup_every, 0
     restarts = []  # (what, down at, up at)
+    hup_times = []
     early_exit = None
     while feeder.is_alive():
         t = tl.now()
@@ -332,6 +334,7 @@ def main():
             open(cfg, "w").write(configs[hups % 2])
             d.send_signal(signal.SIGHUP)
             events.append((t, f"SIGHUP {hups} (fit.iterations = {(6, 8)[hups % 2]})"))
+            hup_times.append(t)
             next_hup += a.hup_every
         time.sleep(0.1)
 
@@ -344,10 +347,25 @@ def main():
     socat.kill()
     log.close()
     text = open(os.path.join(a.out, "mocapd.log")).read()
-    report(a, samples, restarts, events, fed, hups, rc, early_exit, t_end, text, tl)
+    with open(os.path.join(a.out, "events.txt"), "w") as f:
+        f.writelines(f"{t:8.1f} s  {what}\n" for t, what in events)
+    report(a, samples, restarts, hup_times, fed, rc, early_exit, t_end, text, tl)
 
 
-def report(a, samples, restarts, events, fed, hups, rc, early_exit, t_end, log, tl):
+def segments(samples, hup_times, warmup_s):
+    """RSS between reloads: (start, first, last, spread) of each stretch,
+    leaving out the sample taken while a reload was in progress."""
+    bounds = [warmup_s] + [t for t in hup_times if t > warmup_s] + [float("inf")]
+    out = []
+    for lo, hi in zip(bounds, bounds[1:]):
+        v = [s["rss_mb"] for s in samples if lo + SAMPLE_S < s["t"] < hi]
+        if len(v) >= 2:
+            out.append((lo, v[0], v[-1], max(v) - min(v)))
+    return out
+
+
+def report(a, samples, restarts, hup_times, fed, rc, early_exit, t_end, log, tl):
+    hups = len(hup_times)
     with open(os.path.join(a.out, "samples.csv"), "w") as f:
         keys = ["t", "frames", "rss_mb", "hwm_mb", "threads", "fds", "mqtt_poses", "uart_poses"]
         f.write(",".join(keys) + "\n")
@@ -363,10 +381,13 @@ def report(a, samples, restarts, events, fed, hups, rc, early_exit, t_end, log, 
         var = sum((t - mt) ** 2 for t in ts)
         slope = sum((t - mt) * (r - mr) for t, r in zip(ts, rss)) / var * 3600 if var else 0.0
     growth = rss[-1] - rss[0] if rss else float("nan")
-    # A reload rebuilds the detector and moves RSS by a few MB either way,
-    # so the leak test compares the peaks of the first and last quarters.
+    # A reload rebuilds the detector and moves RSS to a new level, up or
+    # down; between reloads it must stay flat, and the levels must not climb.
+    segs = segments(samples, hup_times, a.warmup_s)
+    spread = max((sg[3] for sg in segs), default=float("nan"))
+    half = [s["rss_mb"] for s in warm if s["t"] < warm[-1]["t"] / 2] or rss
     q = max(1, n // 4)
-    peak_growth = max(rss[-q:]) - max(rss[:q]) if rss else float("nan")
+    climb = max(rss[-q:]) - max(half) if rss else float("nan")
     resync = log.count("damaged stream at frame")
     lost = sum(int(l.split(" frame(s) lost")[0].rsplit(" ", 1)[-1])
                for l in log.splitlines() if "damaged stream at frame" in l)
@@ -385,8 +406,9 @@ def report(a, samples, restarts, events, fed, hups, rc, early_exit, t_end, log, 
         (f"frames counted lost as injected ({lost} of {fed['lost']})", lost == fed["lost"]),
         (f"every SIGHUP reloaded ({reloaded} of {hups}, {refused} refused)", reloaded == hups and refused == 0),
         ("poses back after every broker restart and UART reopen", all(r[3] is not None for r in recov)),
-        (f"RSS peak of the last quarter over the first {peak_growth:+.2f} MB < {a.rss_budget_mb} MB",
-         peak_growth < a.rss_budget_mb),
+        (f"RSS flat between reloads (largest spread {spread:.2f} MB < 1 MB)", spread < 1.0),
+        (f"RSS levels do not climb (last quarter's peak {climb:+.2f} MB over the first half's "
+         f"< {a.rss_budget_mb} MB)", climb < a.rss_budget_mb),
         ("no panics", "panicked" not in log),
     ]
     lines = [
@@ -409,6 +431,7 @@ def report(a, samples, restarts, events, fed, hups, rc, early_exit, t_end, log, 
             f"{first['rss_mb']:.1f} / {rss[0]:.1f} / {last['rss_mb']:.1f} MB |",
             f"| RSS min / max after warm-up | {min(rss):.1f} / {max(rss):.1f} MB |",
             f"| RSS end minus after warm-up | {growth:+.2f} MB |",
+            f"| RSS level after each reload (MB) | {' '.join(f'{sg[1]:.1f}' for sg in segs)} |",
             f"| RSS trend after warm-up (least squares) | {slope:+.2f} MB/h |",
             f"| peak RSS (VmHWM) | {last['hwm_mb']:.1f} MB |",
             f"| threads first / max / last | {first['threads']} / {max(s['threads'] for s in samples)} / {last['threads']} |",

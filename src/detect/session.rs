@@ -137,6 +137,7 @@ pub struct Detector {
     /// The tiles of the frame, and their detections, kept across frames.
     chosen: Vec<Rect>,
     extra: Vec<DetPerson>,
+    tagged: Vec<(u8, DetPerson)>,
 }
 
 fn optimization(level: &str) -> GraphOptimizationLevel {
@@ -190,6 +191,7 @@ impl Detector {
             plan: TilePlan::new(cfg.tile_settings()),
             chosen: Vec::new(),
             extra: Vec::new(),
+            tagged: Vec::new(),
         };
         let blank = Frame {
             width: cfg.input_size,
@@ -228,17 +230,22 @@ impl Detector {
         timing.tiled = why;
         timing.saturated = n >= MAX_PERSONS && chosen.is_empty();
         if !chosen.is_empty() {
-            let mut extra = std::mem::take(&mut self.extra);
-            extra.clear();
-            for &tile in &chosen {
+            let (mut extra, mut tagged) = (
+                std::mem::take(&mut self.extra),
+                std::mem::take(&mut self.tagged),
+            );
+            tagged.clear();
+            for (i, &tile) in chosen.iter().enumerate() {
+                extra.clear();
                 let (_, n) = self.pass(frame, Some(tile), &mut extra, &mut timing)?;
                 timing.saturated |= n >= MAX_PERSONS;
+                tagged.extend(extra.drain(..).map(|d| (i as u8 + 1, d)));
             }
             let t = Instant::now();
-            let added = tiles::merge(out, start, &mut extra);
+            let added = tiles::merge(out, start, &mut tagged);
             self.plan.found(added > 0);
             timing.decode_ns += t.elapsed().as_nanos() as u64;
-            self.extra = extra;
+            (self.extra, self.tagged) = (extra, tagged);
         }
         self.chosen = chosen;
         Ok(timing)

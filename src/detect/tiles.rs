@@ -222,35 +222,82 @@ fn part_of(a: &DetPerson, b: &DetPerson) -> bool {
 /// The share of a part's keypoints that must lie in the whole's box.
 const PART: f64 = 0.8;
 
-/// Merges `extra` (the tiles' detections, in frame pixels) into `dets[from..]`
-/// (the full-frame pass): a detection that matches one already kept is the same
+/// The box of a detection's seen keypoints: (x0, y0, x1, y1).
+fn seen_box(d: &DetPerson) -> Option<(f64, f64, f64, f64)> {
+    d.keypoints
+        .iter()
+        .filter(|k| k[2] > SEEN)
+        .fold(None, |b, k| {
+            let (x0, y0, x1, y1) = b.unwrap_or((k[0], k[1], k[0], k[1]));
+            Some((x0.min(k[0]), y0.min(k[1]), x1.max(k[0]), y1.max(k[1])))
+        })
+}
+
+/// Whether the seen boxes of `a` and `b` overlap by at least `OVERLAP` of
+/// the smaller one.
+fn overlapping(a: &DetPerson, b: &DetPerson) -> bool {
+    let (Some(p), Some(q)) = (seen_box(a), seen_box(b)) else {
+        return false;
+    };
+    let area = |r: (f64, f64, f64, f64)| (r.2 - r.0).max(1.0) * (r.3 - r.1).max(1.0);
+    let (w, h) = (p.2.min(q.2) - p.0.max(q.0), p.3.min(q.3) - p.1.max(q.1));
+    w > 0.0 && h > 0.0 && w * h >= OVERLAP * area(p).min(area(q))
+}
+
+/// Seen boxes from different passes overlapping this much are one person.
+const OVERLAP: f64 = 0.5;
+
+/// The same person, seen by two different passes?
+fn same_person(a: &DetPerson, b: &DetPerson) -> bool {
+    let m = |a: &DetPerson, b: &DetPerson| oks(&a.keypoints, &b.keypoints, SEEN);
+    // Either way round: the scale is the truth's keypoint box.
+    let similar = [m(a, b), m(b, a)]
+        .into_iter()
+        .flatten()
+        .any(|(o, n)| n >= SHARED && o >= SAME);
+    similar || part_of(a, b) || part_of(b, a) || overlapping(a, b)
+}
+
+/// Merges `extra` (the tiles' detections in frame pixels, each with the
+/// number of its pass, 1 and up) into `dets[from..]` (the full-frame pass,
+/// pass 0). Detections of one pass are never merged (the model keeps
+/// people apart within a pass); across passes, one that matches a kept one
+/// (similar keypoints, a part of it, or an overlapping box) is the same
 /// person, and the one with more seen keypoints stays (the whole person
-/// over a part cut by a tile's edge), the higher score on a tie. Returns how
-/// many persons `extra` added.
-pub fn merge(dets: &mut Vec<DetPerson>, from: usize, extra: &mut [DetPerson]) -> usize {
+/// over a part cut by a tile's edge), the higher score on a tie. Returns
+/// how many persons `extra` added.
+pub fn merge(dets: &mut Vec<DetPerson>, from: usize, extra: &mut [(u8, DetPerson)]) -> usize {
     let seen = |d: &DetPerson| d.keypoints.iter().filter(|k| k[2] > SEEN).count();
     let better = |a: &DetPerson, b: &DetPerson| (seen(a), a.score) > (seen(b), b.score);
     // Wholes first, so a part meets the whole it belongs to.
-    extra.sort_by(|a, b| {
+    extra.sort_by(|(_, a), (_, b)| {
         (seen(b), b.score)
             .partial_cmp(&(seen(a), a.score))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
+    // The pass of each kept detection (the full frame's are 0).
+    let mut pass = [0u8; 128];
     let full = dets.len();
-    for e in extra.iter() {
-        let same = dets[from..].iter().position(|d| {
-            let m = |a: &DetPerson, b: &DetPerson| oks(&a.keypoints, &b.keypoints, SEEN);
-            // Either way round: the scale is the truth's keypoint box.
-            let similar = [m(d, e), m(e, d)]
-                .into_iter()
-                .flatten()
-                .any(|(o, n)| n >= SHARED && o >= SAME);
-            similar || part_of(e, d) || part_of(d, e)
-        });
-        match same.map(|i| from + i) {
-            Some(i) if better(e, &dets[i]) => dets[i] = e.clone(),
+    for (p, e) in extra.iter() {
+        let kept = &dets[from..];
+        let same = kept
+            .iter()
+            .enumerate()
+            .position(|(i, d)| pass.get(i).is_none_or(|&q| q != *p) && same_person(d, e));
+        match same {
+            Some(i) if better(e, &kept[i]) => {
+                dets[from + i] = e.clone();
+                if let Some(q) = pass.get_mut(i) {
+                    *q = *p;
+                }
+            }
             Some(_) => {}
-            None => dets.push(e.clone()),
+            None => {
+                if let Some(q) = pass.get_mut(dets.len() - from) {
+                    *q = *p;
+                }
+                dets.push(e.clone());
+            }
         }
     }
     dets.len() - full
@@ -304,21 +351,21 @@ mod tests {
         // The same man from a tile (slightly off), a part of him cut by a
         // tile's edge, and someone new far away.
         let mut extra = vec![
-            person(102.0, 51.0, 158.0, 9, 0.7),
-            person(101.0, 50.0, 160.0, 0, 0.5),
-            person(400.0, 80.0, 40.0, 0, 0.4),
+            (1, person(102.0, 51.0, 158.0, 9, 0.7)),
+            (2, person(101.0, 50.0, 160.0, 0, 0.5)),
+            (2, person(400.0, 80.0, 40.0, 0, 0.4)),
         ];
         assert_eq!(merge(&mut dets, 0, &mut extra), 1);
         assert_eq!(dets.len(), 2);
         assert_eq!(dets[0].score, 0.6, "the whole one of the full pass stays");
         // A part in the full pass is replaced by the whole from a tile.
         let mut dets = vec![person(100.0, 50.0, 160.0, 10, 0.8)];
-        let mut extra = vec![person(101.0, 50.0, 160.0, 0, 0.5)];
+        let mut extra = vec![(1, person(101.0, 50.0, 160.0, 0, 0.5))];
         assert_eq!(merge(&mut dets, 0, &mut extra), 0);
         assert_eq!((dets.len(), dets[0].score), (1, 0.5));
         // Two people side by side stay two.
         let mut dets = vec![person(100.0, 50.0, 160.0, 0, 0.6)];
-        let mut extra = vec![person(160.0, 50.0, 160.0, 0, 0.6)];
+        let mut extra = vec![(1, person(160.0, 50.0, 160.0, 0, 0.6))];
         assert_eq!(merge(&mut dets, 0, &mut extra), 1);
     }
 
