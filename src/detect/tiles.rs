@@ -180,14 +180,13 @@ impl TilePlan {
     }
 }
 
-/// The height of a detection's confident keypoints (frame px).
+/// The height of a detection's seen keypoints (frame px).
 fn height_px(d: &DetPerson) -> f64 {
-    let v = d.keypoints.iter().filter(|k| k[2] > 0.3).map(|k| k[1]);
-    let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(lo, hi), y| (lo.min(y), hi.max(y)));
-    (hi - lo).max(0.0)
+    seen_box(d).map_or(0.0, |(_, y0, _, y1)| y1 - y0)
 }
 
-/// Keypoints above this confidence count as seen for the merge.
+/// Keypoints above this confidence count as seen (the merge, the size of a
+/// person).
 const SEEN: f64 = 0.3;
 /// Two detections sharing at least this many seen keypoints at an OKS of
 /// `SAME` or more are one person.
@@ -197,18 +196,13 @@ const SAME: f64 = 0.5;
 /// Whether `a` is a part of `b`: fewer seen keypoints, nearly all of them
 /// inside `b`'s (a tile that saw a face of someone the frame saw whole).
 fn part_of(a: &DetPerson, b: &DetPerson) -> bool {
-    let seen = |d: &DetPerson| d.keypoints.iter().filter(|k| k[2] > SEEN).count();
     let (na, nb) = (seen(a), seen(b));
     if na == 0 || na >= nb {
         return false;
     }
-    let pts = || b.keypoints.iter().filter(|k| k[2] > SEEN);
-    let (x0, x1) = pts().fold((f64::MAX, f64::MIN), |(lo, hi), k| {
-        (lo.min(k[0]), hi.max(k[0]))
-    });
-    let (y0, y1) = pts().fold((f64::MAX, f64::MIN), |(lo, hi), k| {
-        (lo.min(k[1]), hi.max(k[1]))
-    });
+    let Some((x0, y0, x1, y1)) = seen_box(b) else {
+        return false;
+    };
     let (mx, my) = (0.1 * (x1 - x0), 0.1 * (y1 - y0));
     let inside = a
         .keypoints
@@ -217,6 +211,11 @@ fn part_of(a: &DetPerson, b: &DetPerson) -> bool {
         .filter(|k| (x0 - mx..=x1 + mx).contains(&k[0]) && (y0 - my..=y1 + my).contains(&k[1]))
         .count();
     inside as f64 >= PART * na as f64
+}
+
+/// How many keypoints of `d` are seen.
+fn seen(d: &DetPerson) -> usize {
+    d.keypoints.iter().filter(|k| k[2] > SEEN).count()
 }
 
 /// The share of a part's keypoints that must lie in the whole's box.
@@ -267,7 +266,6 @@ fn same_person(a: &DetPerson, b: &DetPerson) -> bool {
 /// over a part cut by a tile's edge), the higher score on a tie. Returns
 /// how many persons `extra` added.
 pub fn merge(dets: &mut Vec<DetPerson>, from: usize, extra: &mut [(u8, DetPerson)]) -> usize {
-    let seen = |d: &DetPerson| d.keypoints.iter().filter(|k| k[2] > SEEN).count();
     let better = |a: &DetPerson, b: &DetPerson| (seen(a), a.score) > (seen(b), b.score);
     // Wholes first, so a part meets the whole it belongs to.
     extra.sort_by(|(_, a), (_, b)| {
