@@ -2,11 +2,16 @@
 //! letterbox), inference and decoding, median and p99, for each model at
 //! input 256 and 320 with 1 and 2 intra-op threads; beside each, in the same
 //! run, the same model on the same frames through onnxruntime's Python API
-//! (benches/detect_python.py, what a user would otherwise write). Needs
-//! scripts/setup.sh. `cargo bench --bench detect`.
+//! (benches/detect_python.py, what a user would otherwise write), tiles
+//! off. Then the cost of tiled inference (`[detector] tiles`): ms a frame
+//! with tiles off, auto (its periodic sweep), and always with 3 and 5
+//! inferences a frame, at 640x480 and 1280x720 (the carphone clip scaled
+//! by ffmpeg). Needs scripts/setup.sh. `cargo bench --bench detect`
+//! (`-- tiles` for the tiles part alone).
 
 use mocapd::bench::quantile;
 use mocapd::config::DetectorConfig;
+use mocapd::detect::tiles::TileMode;
 use mocapd::detect::Detector;
 use mocapd::source::{self, Frame};
 use std::process::Command;
@@ -24,14 +29,24 @@ struct Stages {
     decode: Vec<f64>,
 }
 
-fn rust(model: &str, size: u32, threads: u32) -> Result<Stages, String> {
-    let cfg = DetectorConfig {
+/// The full-frame pass alone, as the Python runner does.
+fn untiled(model: &str, size: u32, threads: u32) -> DetectorConfig {
+    DetectorConfig {
         model: model.into(),
         input_size: size,
         threads,
+        tiles: TileMode::Off,
         ..DetectorConfig::default()
-    };
-    let mut det = Detector::new(&cfg).map_err(|e| e.to_string())?;
+    }
+}
+
+fn rust(model: &str, size: u32, threads: u32) -> Result<Stages, String> {
+    run(&untiled(model, size, threads), &CLIPS, FRAMES_PER_CLIP)
+}
+
+/// `frames` frames of each of `clips` through the detector of `cfg`.
+fn run(cfg: &DetectorConfig, clips: &[&str], frames: usize) -> Result<Stages, String> {
+    let mut det = Detector::new(cfg).map_err(|e| e.to_string())?;
     let mut st = Stages {
         pre: vec![],
         infer: vec![],
@@ -39,9 +54,9 @@ fn rust(model: &str, size: u32, threads: u32) -> Result<Stages, String> {
     };
     let mut frame = Frame::default();
     let mut persons = Vec::new();
-    for clip in CLIPS {
+    for clip in clips {
         let mut src = source::open(&format!("y4m:{clip}"), 30.0).map_err(|e| e.to_string())?;
-        for _ in 0..FRAMES_PER_CLIP {
+        for _ in 0..frames {
             let t0 = Instant::now();
             if !src.next_frame(&mut frame).map_err(|e| e.to_string())? {
                 break;
@@ -113,15 +128,7 @@ fn row(name: &str, size: u32, threads: u32, s: &Stages) -> f64 {
 /// object keypoint similarity (the FP32 keypoints as truth, box area as
 /// scale) and the person-score difference.
 fn agreement(size: u32) -> Result<(), String> {
-    let make = |model: &str| {
-        Detector::new(&DetectorConfig {
-            model: model.into(),
-            input_size: size,
-            threads: 1,
-            ..DetectorConfig::default()
-        })
-        .map_err(|e| e.to_string())
-    };
+    let make = |model: &str| Detector::new(&untiled(model, size, 1)).map_err(|e| e.to_string());
     let mut fp32 = make("models/movenet_multipose_fp32.onnx")?;
     let mut int8 = make("models/movenet_multipose_int8.onnx")?;
     let (mut dists, mut oks, mut dscore, mut frames, mut both) = (vec![], vec![], vec![], 0, 0);
@@ -171,8 +178,76 @@ fn agreement(size: u32) -> Result<(), String> {
     Ok(())
 }
 
+/// The carphone clip scaled to `w` x `h` (made once with ffmpeg).
+fn scaled(w: u32, h: u32) -> Result<String, String> {
+    let out = format!("target/clips/carphone_{w}x{h}.y4m");
+    if !std::path::Path::new(&out).exists() {
+        let ok = Command::new("ffmpeg")
+            .args(["-loglevel", "error", "-y", "-i", CLIPS[0]])
+            .args([
+                "-vf",
+                &format!("scale={w}:{h}"),
+                "-pix_fmt",
+                "yuv420p",
+                &out,
+            ])
+            .status()
+            .map_err(|e| format!("ffmpeg: {e}"))?
+            .success();
+        if !ok {
+            return Err(format!("ffmpeg could not make {out}"));
+        }
+    }
+    Ok(out)
+}
+
+/// ms a frame with tiles off, auto, and always at 3 and 5 inferences.
+fn tiles() -> Result<(), String> {
+    println!("-- tiles: FP32 256, 2 threads, 120 frames; total ms a frame, median and p99");
+    for (w, h) in [(640, 480), (1280, 720)] {
+        let clip = scaled(w, h)?;
+        let mut base = None;
+        for (name, mode, n) in [
+            ("off", TileMode::Off, 1),
+            ("auto", TileMode::Auto, 3),
+            ("always, 3", TileMode::Always, 3),
+            ("always, 5", TileMode::Always, 5),
+        ] {
+            let cfg = DetectorConfig {
+                tiles: mode,
+                max_inferences: n,
+                ..untiled("models/movenet_multipose_fp32.onnx", 256, 2)
+            };
+            let s = run(&cfg, &[clip.as_str()], 120)?;
+            let total: Vec<f64> = (0..s.pre.len())
+                .map(|i| s.pre[i] + s.infer[i] + s.decode[i])
+                .collect();
+            let (m, p) = (quantile(&total, 0.5), quantile(&total, 0.99));
+            let mean = total.iter().sum::<f64>() / total.len() as f64;
+            let b = *base.get_or_insert(mean);
+            println!(
+                "{w:>4}x{h:<4} {name:<10} | median {m:>6.2} p99 {p:>6.2} mean {mean:>6.2} | mean / off {:.2}",
+                mean / b
+            );
+        }
+    }
+    Ok(())
+}
+
 fn main() {
     std::env::set_current_dir(env!("CARGO_MANIFEST_DIR")).expect("project root");
+    // `cargo bench --bench detect -- tiles`: the tiles part alone.
+    let only_tiles = std::env::args().any(|a| a == "tiles");
+    if !only_tiles {
+        models();
+    }
+    if let Err(e) = tiles() {
+        println!("tiles: failed: {e}");
+    }
+}
+
+/// Each model at each size and thread count, against Python.
+fn models() {
     println!("ms per frame, median and p99, {FRAMES_PER_CLIP} frames of each of {CLIPS:?}");
     println!(
         "{:<14} {:>4} {:>3} | {:>13} | {:>13} | {:>13} | {:>13} | pre/infer",
