@@ -151,7 +151,8 @@ fn uart_counts(log: &str) -> (u64, u64, u64) {
         .rfind(|l| l.contains("stats: in"))
         .unwrap_or_else(|| panic!("no stats line: {log}"));
     let part = &line[line.find("uart ").expect("uart in the stats")..];
-    let part = part.split(',').next().unwrap();
+    // The sink's part ends at the next sink (',') or the line's notes (';').
+    let part = part.split([',', ';']).next().unwrap();
     let num = |after: &str| -> u64 {
         let w: Vec<&str> = part.split_whitespace().collect();
         w.iter()
