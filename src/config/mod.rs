@@ -110,7 +110,9 @@ impl Default for DetectorConfig {
             warmup: 2,
             ort_library: String::new(),
             providers: vec!["cpu".into()],
-            tiles: crate::detect::tiles::TileMode::Auto,
+            // Off until auto is cheap: on one large person it still cost
+            // 1.44-1.49x the full pass alone (cargo bench --bench detect -- tiles).
+            tiles: crate::detect::tiles::TileMode::Off,
             tile_grid: [2, 2],
             tile_overlap: 0.25,
             max_inferences: 3,

@@ -59,12 +59,12 @@ pub fn grid(w: u32, h: u32, cols: u32, rows: u32, overlap: f64) -> Vec<Rect> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TileMode {
-    /// Never: the full-frame pass only.
+    /// Never: the full-frame pass only (the default).
+    #[default]
     Off,
     /// When the full-frame pass saturates (six persons), sees a person
     /// smaller than `tile_below_px`, found someone in tiles the frame
     /// before, or every `tile_every` frames.
-    #[default]
     Auto,
     /// On every frame.
     Always,
