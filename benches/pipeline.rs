@@ -38,6 +38,11 @@
 //! edges); detect/track ms are its per-frame means. The load average is
 //! printed at the start and the end.
 //!
+//! `[detector] tiles` is the default (auto) unless MOCAPD_BENCH_TILES sets
+//! it (off, auto or always; always with the default 2x2 grid and 3
+//! inferences a frame); det-only runs the same detector, so the ratio is
+//! the pipeline's overhead at that setting.
+//!
 //! After every pipeline run the counters are checked: frames_in =
 //! processed + dropped_capture; nothing dropped at capture (pace = "fast";
 //! a run stopped by `stop()` may count the at most 2 frames in flight, one
@@ -214,13 +219,20 @@ fn read_frames(path: &str) -> Result<Vec<Frame>, String> {
     Ok(frames)
 }
 
+/// MOCAPD_BENCH_TILES, or the default.
+fn tiles() -> String {
+    std::env::var("MOCAPD_BENCH_TILES").unwrap_or_else(|_| "auto".into())
+}
+
 fn config(clip: &str, looped: bool, poses: &str) -> Result<Config, String> {
     let (w, h) = y4m_size(clip)?;
     let text = format!(
         "[camera]\nwidth = {w}\nheight = {h}\nhfov_deg = 55\n\
+         [detector]\ntiles = \"{}\"\n\
          [source]\nuri = \"y4m:{clip}\"\npace = \"fast\"\nloop = {looped}\n\
          [pipeline]\nstats_interval_s = 86400\n\
-         [sinks.jsonl]\npath = \"{poses}\"\n"
+         [sinks.jsonl]\npath = \"{poses}\"\n",
+        tiles()
     );
     Config::from_toml(&text, "<bench config>").map_err(|e| e.to_string())
 }
@@ -568,7 +580,8 @@ fn verdict(ratio: f64) -> &'static str {
 /// Part 2: pipeline fps against det-only fps, per clip.
 fn throughput() -> Result<Vec<String>, String> {
     println!(
-        "== throughput: pace = \"fast\", FP32 model, input 256, 2 threads; {ROUNDS} rounds of det-only then pipeline per clip"
+        "== throughput: pace = \"fast\", FP32 model, input 256, 2 threads, tiles {}; {ROUNDS} rounds of det-only then pipeline per clip",
+        tiles()
     );
     print_header();
     let mut problems = Vec::new();

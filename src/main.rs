@@ -246,6 +246,8 @@ fn run(cmd: Command, run_cfg: Option<Result<Config, ConfigError>>) -> Result<(),
                 preprocess_ms = median(|t| t.preprocess_ns),
                 inference_ms = median(|t| t.inference_ns),
                 decode_ms = median(|t| t.decode_ns),
+                inferences = s.timings.iter().map(|t| t.passes as u64).sum::<u64>(),
+                tiled = %mocapd::detect::tiles::why_counts(s.timings.iter().map(|t| t.tiled)),
                 "detect done"
             );
             Ok(())

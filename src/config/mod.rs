@@ -110,9 +110,9 @@ impl Default for DetectorConfig {
             warmup: 2,
             ort_library: String::new(),
             providers: vec!["cpu".into()],
-            // Off until auto is cheap: on one large person it still cost
-            // 1.44-1.49x the full pass alone (cargo bench --bench detect -- tiles).
-            tiles: crate::detect::tiles::TileMode::Off,
+            // Auto costs 1.09-1.15x the full pass alone on one large person
+            // (cargo bench --bench detect -- tiles), mostly its sweep.
+            tiles: crate::detect::tiles::TileMode::Auto,
             tile_grid: [2, 2],
             tile_overlap: 0.25,
             max_inferences: 3,

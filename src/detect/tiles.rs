@@ -59,12 +59,12 @@ pub fn grid(w: u32, h: u32, cols: u32, rows: u32, overlap: f64) -> Vec<Rect> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TileMode {
-    /// Never: the full-frame pass only (the default).
-    #[default]
+    /// Never: the full-frame pass only.
     Off,
-    /// When the full-frame pass saturates (six persons), sees a person
+    /// The default: when the full-frame pass saturates (six persons), sees a person
     /// smaller than `tile_below_px`, found someone in tiles the frame
     /// before, or every `tile_every` frames.
+    #[default]
     Auto,
     /// On every frame.
     Always,
@@ -94,6 +94,46 @@ pub enum Why {
     Small,
     Found,
     Scan,
+}
+
+impl Why {
+    pub const ALL: [Why; 5] = [
+        Why::Always,
+        Why::Saturated,
+        Why::Small,
+        Why::Found,
+        Why::Scan,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Why::Always => "always",
+            Why::Saturated => "saturated",
+            Why::Small => "small",
+            Why::Found => "found",
+            Why::Scan => "scan",
+        }
+    }
+}
+
+/// How many frames ran tiles for each reason, e.g. "small 12, scan 8"
+/// ("none" when no frame did).
+pub fn why_counts(whys: impl Iterator<Item = Option<Why>>) -> String {
+    let mut n = [0u64; Why::ALL.len()];
+    for w in whys.flatten() {
+        n[w as usize] += 1;
+    }
+    let parts: Vec<String> = Why::ALL
+        .iter()
+        .zip(n)
+        .filter(|(_, k)| *k > 0)
+        .map(|(w, k)| format!("{} {k}", w.name()))
+        .collect();
+    if parts.is_empty() {
+        "none".into()
+    } else {
+        parts.join(", ")
+    }
 }
 
 /// Chooses the tiles of each frame.
@@ -140,7 +180,7 @@ impl TilePlan {
             TileMode::Off => None,
             TileMode::Always => Some(Why::Always),
             TileMode::Auto => {
-                let small = full.iter().any(|d| height_px(d) * scale < self.s.below_px);
+                let small = full.iter().any(|d| extent_px(d) * scale < self.s.below_px);
                 if full.len() >= MAX_PERSONS {
                     Some(Why::Saturated)
                 } else if small {
@@ -180,9 +220,12 @@ impl TilePlan {
     }
 }
 
-/// The height of a detection's seen keypoints (frame px).
-fn height_px(d: &DetPerson) -> f64 {
-    seen_box(d).map_or(0.0, |(_, y0, _, y1)| y1 - y0)
+/// The size of a detection (frame px): the longer side of its seen
+/// keypoints' box. The height alone would call a close face small (five
+/// face keypoints span little height but much width); a far person is
+/// small both ways.
+fn extent_px(d: &DetPerson) -> f64 {
+    seen_box(d).map_or(0.0, |(x0, y0, x1, y1)| (x1 - x0).max(y1 - y0))
 }
 
 /// Keypoints above this confidence count as seen (the merge, the size of a
@@ -396,6 +439,15 @@ mod tests {
         assert_eq!(p.choose(640, 480, &six, 0.4).1, Some(Why::Saturated));
         let far = vec![person(100.0, 50.0, 100.0, 0, 0.6)];
         assert_eq!(p.choose(640, 480, &far, 0.4).1, Some(Why::Small));
+        // A close face: five keypoints, short but wide, is not small.
+        let mut face = person(100.0, 50.0, 300.0, 12, 0.6);
+        for (k, kp) in face.keypoints.iter_mut().take(5).enumerate() {
+            *kp = [100.0 + 40.0 * k as f64, 60.0 + 4.0 * (k % 2) as f64, 0.9];
+        }
+        for kp in face.keypoints.iter_mut().skip(5) {
+            kp[2] = 0.0;
+        }
+        assert_eq!(p.choose(640, 480, &[face], 0.4).1, None);
         // Found someone in tiles: the tiles go on.
         p.found(true);
         assert_eq!(p.choose(640, 480, &big, 0.4).1, Some(Why::Found));
