@@ -62,8 +62,12 @@ pub struct DetectorConfig {
     pub model: String,
     /// The manifest listing each model's sha256; "" = MANIFEST beside the model.
     pub manifest: String,
-    /// Model input side in pixels (a multiple of 32).
+    /// Model input side in pixels (a multiple of 32); the input's height
+    /// when `input_width` is set.
     pub input_size: u32,
+    /// Model input width in pixels (a multiple of 32), for a wide input
+    /// that takes wide frames at a larger scale; 0 = `input_size` (square).
+    pub input_width: u32,
     /// Person score below which a detection is dropped.
     pub min_score: f64,
     /// ONNX Runtime intra-op threads.
@@ -104,6 +108,7 @@ impl Default for DetectorConfig {
             model: "models/movenet_multipose_fp32.onnx".into(),
             manifest: String::new(),
             input_size: 256,
+            input_width: 0,
             min_score: 0.2,
             threads: 2,
             optimization: "all".into(),
@@ -123,6 +128,16 @@ impl Default for DetectorConfig {
 }
 
 impl DetectorConfig {
+    /// The model input's (width, height).
+    pub fn input_dims(&self) -> (u32, u32) {
+        let w = if self.input_width == 0 {
+            self.input_size
+        } else {
+            self.input_width
+        };
+        (w, self.input_size)
+    }
+
     /// The tile settings of this config.
     pub fn tile_settings(&self) -> crate::detect::tiles::TileSettings {
         crate::detect::tiles::TileSettings {
@@ -525,6 +540,13 @@ impl DetectorConfig {
                 d.input_size
             ));
         }
+        if d.input_width != 0 && (d.input_width % 32 != 0 || !(96..=1024).contains(&d.input_width))
+        {
+            p.push(format!(
+                "detector.input_width = {} must be 0 (square, input_size) or a multiple of 32 in 96..=1024",
+                d.input_width
+            ));
+        }
         unit(p, "detector.min_score", d.min_score);
         range_u(p, "detector.threads", d.threads, 1, 64);
         range_u(p, "detector.tile_grid[0]", d.tile_grid[0], 1, 4);
@@ -674,6 +696,12 @@ mod tests {
         assert_eq!((d.input_size, d.threads), (320, 2));
         let e = Config::detector_from_toml("[detector]\ninput_size = 300\n", "d.toml").unwrap_err();
         assert!(e.to_string().contains("detector.input_size = 300"), "{e}");
+        let d = Config::detector_from_toml("[detector]\ninput_width = 448\n", "d.toml").unwrap();
+        assert_eq!(d.input_dims(), (448, 256));
+        assert_eq!(DetectorConfig::default().input_dims(), (256, 256));
+        let e =
+            Config::detector_from_toml("[detector]\ninput_width = 450\n", "d.toml").unwrap_err();
+        assert!(e.to_string().contains("detector.input_width = 450"), "{e}");
         let e = Config::detector_from_toml("[detector]\nmodle = \"x\"\n", "d.toml").unwrap_err();
         assert!(e.to_string().contains("modle"), "{e}");
         // With a [camera] the whole file must be valid.

@@ -15,12 +15,12 @@ pub const MAX_PERSONS: usize = 6;
 /// keypoints mapped to frame pixels. `output` must hold 6 x 56 values.
 pub fn decode(
     output: &[f32],
-    input_size: u32,
+    (width, height): (u32, u32),
     map: &Mapping,
     min_score: f64,
     out: &mut Vec<DetPerson>,
 ) {
-    let s = input_size as f64;
+    let (iw, ih) = (width as f64, height as f64);
     for cand in output.chunks_exact(PERSON_STRIDE).take(MAX_PERSONS) {
         let score = (cand[55] as f64).clamp(0.0, 1.0);
         if score.is_nan() || score < min_score {
@@ -32,7 +32,7 @@ pub fn decode(
                 cand[3 * k + 1] as f64,
                 cand[3 * k + 2] as f64,
             );
-            let (u, v) = map.to_frame(x * s, y * s);
+            let (u, v) = map.to_frame(x * iw, y * ih);
             let c = if c.is_finite() {
                 c.clamp(0.0, 1.0)
             } else {
@@ -73,11 +73,11 @@ mod tests {
         out[56 + 55] = 0.1; // a weak candidate
         out[2 * 56 + 55] = f32::NAN; // garbage is dropped, not a panic
         let mut dets = Vec::new();
-        decode(&out, 256, &map, 0.2, &mut dets);
+        decode(&out, (256, 256), &map, 0.2, &mut dets);
         assert_eq!(dets.len(), 1);
         assert_eq!(dets[0].score, 0.7);
         assert_eq!(dets[0].keypoints[3], [160.0, 160.0, 0.8]);
-        decode(&out, 256, &map, 0.05, &mut dets);
+        decode(&out, (256, 256), &map, 0.05, &mut dets);
         assert_eq!(
             dets.len(),
             3,

@@ -1,5 +1,5 @@
 //! Pre-processing for the detector: letterboxing a frame into the model's
-//! square input (aspect kept, placed top-left, the rest padded black),
+//! input, square or wide (aspect kept, placed top-left, the rest padded black),
 //! resized with SIMD by `fast_image_resize` (bilinear interpolation without
 //! antialiasing, as models/common.py calibrated the INT8 model), into the
 //! model's int32 RGB tensor; a tile (a part of the frame) the same way.
@@ -25,13 +25,14 @@ impl Mapping {
     }
 }
 
-/// Letterboxes frames into a `size` x `size` input.
+/// Letterboxes frames into a `width` x `height` input.
 pub struct Letterbox {
-    size: u32,
+    width: u32,
+    height: u32,
     resizer: Resizer,
     options: ResizeOptions,
     resized: Vec<u8>,
-    /// The model input, NHWC int32 RGB, `size * size * 3` values.
+    /// The model input, NHWC int32 RGB, `width * height * 3` values.
     pub input: Vec<i32>,
 }
 
@@ -49,20 +50,23 @@ pub enum LetterboxError {
 }
 
 impl Letterbox {
-    /// `size` is the model's input side (a multiple of 32, validated by the config).
-    pub fn new(size: u32) -> Letterbox {
+    /// The model's input, `width` x `height` (multiples of 32, validated
+    /// by the config).
+    pub fn new(width: u32, height: u32) -> Letterbox {
         Letterbox {
-            size,
+            width,
+            height,
             resizer: Resizer::new(),
             options: ResizeOptions::new()
                 .resize_alg(ResizeAlg::Interpolation(FilterType::Bilinear)),
             resized: Vec::new(),
-            input: vec![0; (size * size * 3) as usize],
+            input: vec![0; (width * height * 3) as usize],
         }
     }
 
-    pub fn size(&self) -> u32 {
-        self.size
+    /// The input's width and height.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
     }
 
     /// Fills `self.input` from `frame`, placed at the top-left of the input
@@ -97,10 +101,16 @@ impl Letterbox {
             r.w.min(fw - r.x.min(fw)).max(1),
             r.h.min(fh - r.y.min(fh)).max(1),
         );
-        let s = self.size;
-        let scale = s as f64 / w.max(h) as f64;
-        let rw = ((w as f64 * scale).round() as u32).clamp(1, s);
-        let rh = ((h as f64 * scale).round() as u32).clamp(1, s);
+        let (iw, ih) = (self.width, self.height);
+        // The side that fills the input first sets the scale.
+        let across = w as f64 * ih as f64 >= h as f64 * iw as f64;
+        let scale = if across {
+            iw as f64 / w as f64
+        } else {
+            ih as f64 / h as f64
+        };
+        let rw = ((w as f64 * scale).round() as u32).clamp(1, iw);
+        let rh = ((h as f64 * scale).round() as u32).clamp(1, ih);
         self.resized.resize((rw * rh * 3) as usize, 0);
         let resize_err = |e: &dyn std::fmt::Display| LetterboxError::Resize {
             index: frame.index,
@@ -122,7 +132,7 @@ impl Letterbox {
         self.input.fill(0);
         for row in 0..rh {
             let src_row = &self.resized[(row * rw * 3) as usize..((row + 1) * rw * 3) as usize];
-            let start = (((row + oy) * s + ox) * 3) as usize;
+            let start = (((row + oy) * iw + ox) * 3) as usize;
             for (d, &v) in self.input[start..start + src_row.len()]
                 .iter_mut()
                 .zip(src_row)
@@ -130,8 +140,8 @@ impl Letterbox {
                 *d = v as i32;
             }
         }
-        // Exact along the longer side, which fills the input.
-        let scale = if w >= h {
+        // Exact along the side that fills the input.
+        let scale = if across {
             rw as f64 / w as f64
         } else {
             rh as f64 / h as f64
@@ -167,7 +177,7 @@ mod tests {
 
     #[test]
     fn wide_frames_are_placed_top_left_with_a_band_below() {
-        let mut lb = Letterbox::new(256);
+        let mut lb = Letterbox::new(256, 256);
         let m = lb.prepare(&frame(640, 320)).unwrap();
         assert!((m.scale - 0.4).abs() < 1e-12);
         assert_eq!((m.pad_x, m.pad_y), (0.0, 0.0));
@@ -185,7 +195,7 @@ mod tests {
 
     #[test]
     fn tall_frames_pad_right_and_bad_frames_are_named() {
-        let mut lb = Letterbox::new(320);
+        let mut lb = Letterbox::new(320, 320);
         let m = lb.prepare(&frame(144, 176)).unwrap();
         assert_eq!((m.pad_x, m.pad_y), (0.0, 0.0));
         let at = |x: u32, y: u32| &lb.input[((y * 320 + x) * 3) as usize..][..3];
@@ -199,7 +209,7 @@ mod tests {
 
     #[test]
     fn a_tile_is_letterboxed_and_maps_back_to_frame_pixels() {
-        let mut lb = Letterbox::new(256);
+        let mut lb = Letterbox::new(256, 256);
         let f = frame(640, 480);
         let r = Rect {
             x: 300,
@@ -218,5 +228,25 @@ mod tests {
         let at = |x: u32, y: u32| &lb.input[((y * 256 + x) * 3) as usize..][..3];
         assert!((at(128, 96)[0] - 460 % 256).abs() <= 2, "{:?}", at(128, 96));
         assert_eq!(at(128, 200), [0, 0, 0], "band below the 4:3 tile");
+    }
+
+    #[test]
+    fn a_wide_input_takes_a_wide_frame_whole() {
+        // 1280x720 into 448x256: the height fills it (0.3556), 455 > 448 wide
+        // would not fit, so the width sets it: 0.35, 252 rows.
+        let mut lb = Letterbox::new(448, 256);
+        let m = lb.prepare(&frame(1280, 720)).unwrap();
+        assert!((m.scale - 0.35).abs() < 1e-12, "{m:?}");
+        assert_eq!(lb.input.len(), 448 * 256 * 3);
+        let at = |x: u32, y: u32| &lb.input[((y * 448 + x) * 3) as usize..][..3];
+        assert_eq!(at(447, 100)[2], 200, "the frame spans the width");
+        assert_eq!(at(200, 251)[2], 200);
+        assert_eq!(at(200, 253), [0, 0, 0], "a thin band below");
+        // A square input would see it at 0.2.
+        let mut sq = Letterbox::new(256, 256);
+        assert!((sq.prepare(&frame(1280, 720)).unwrap().scale - 0.2).abs() < 1e-12);
+        // A tall frame in the wide input: the height sets the scale.
+        let m = lb.prepare(&frame(200, 400)).unwrap();
+        assert!((m.scale - 0.64).abs() < 1e-12, "{m:?}");
     }
 }

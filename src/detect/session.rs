@@ -181,11 +181,12 @@ impl Detector {
             .map_err(|e| model_err(e.to_string()))?
             .commit_from_file(model)
             .map_err(ort_err)?;
-        check_io(&session, cfg.input_size).map_err(model_err)?;
+        let (iw, ih) = cfg.input_dims();
+        check_io(&session, (iw, ih)).map_err(model_err)?;
         let mut det = Detector {
             session,
             _env: env,
-            letterbox: Letterbox::new(cfg.input_size),
+            letterbox: Letterbox::new(iw, ih),
             min_score: cfg.min_score,
             model: cfg.model.clone(),
             plan: TilePlan::new(cfg.tile_settings()),
@@ -194,9 +195,9 @@ impl Detector {
             tagged: Vec::new(),
         };
         let blank = Frame {
-            width: cfg.input_size,
-            height: cfg.input_size,
-            rgb: vec![0; (cfg.input_size * cfg.input_size * 3) as usize],
+            width: iw,
+            height: ih,
+            rgb: vec![0; (iw * ih * 3) as usize],
             ..Frame::default()
         };
         let mut scratch = Vec::new();
@@ -221,6 +222,7 @@ impl Detector {
         let mut timing = Timing::default();
         let start = out.len();
         let (map, n) = self.pass(frame, None, out, &mut timing)?;
+        tiles::dedupe(out, start);
         let mut chosen = std::mem::take(&mut self.chosen);
         chosen.clear();
         let (tiles, why) = self
@@ -262,14 +264,17 @@ impl Detector {
     ) -> Result<(Mapping, usize), DetectError> {
         let t0 = Instant::now();
         let map = self.letterbox.prepare_region(frame, region)?;
-        let s = self.letterbox.size() as usize;
+        let (w, h) = self.letterbox.size();
         let t1 = Instant::now();
         let infer_err = |e: ort::Error| DetectError::Inference {
             index: frame.index,
             message: e.to_string(),
         };
-        let input = TensorRef::from_array_view(([1usize, s, s, 3], &self.letterbox.input[..]))
-            .map_err(infer_err)?;
+        let input = TensorRef::from_array_view((
+            [1usize, h as usize, w as usize, 3],
+            &self.letterbox.input[..],
+        ))
+        .map_err(infer_err)?;
         let outputs = self.session.run(ort::inputs![input]).map_err(infer_err)?;
         let (_, data) = outputs[0].try_extract_tensor::<f32>().map_err(infer_err)?;
         let t2 = Instant::now();
@@ -284,7 +289,7 @@ impl Detector {
             });
         }
         let before = out.len();
-        decode(data, s as u32, &map, self.min_score, out);
+        decode(data, (w, h), &map, self.min_score, out);
         let t3 = Instant::now();
         timing.preprocess_ns += (t1 - t0).as_nanos() as u64;
         timing.inference_ns += (t2 - t1).as_nanos() as u64;
@@ -295,8 +300,8 @@ impl Detector {
 }
 
 /// The model must take one int32 [1, H, W, 3] input (H, W fixed to the
-/// input size or dynamic) and give a float32 [1, 6, 56] output.
-fn check_io(session: &Session, size: u32) -> Result<(), String> {
+/// input's or dynamic) and give a float32 [1, 6, 56] output.
+fn check_io(session: &Session, (w, h): (u32, u32)) -> Result<(), String> {
     let (inputs, outputs) = (session.inputs(), session.outputs());
     if inputs.len() != 1 || outputs.is_empty() {
         return Err(format!(
@@ -314,10 +319,10 @@ fn check_io(session: &Session, size: u32) -> Result<(), String> {
     let fits = |d: i64, want: i64| d == want || d < 0;
     match dims(inputs[0].dtype()) {
         Some((TensorElementType::Int32, s))
-            if s.len() == 4 && fits(s[0], 1) && fits(s[1], size as i64) && fits(s[2], size as i64) && fits(s[3], 3) => {}
+            if s.len() == 4 && fits(s[0], 1) && fits(s[1], h as i64) && fits(s[2], w as i64) && fits(s[3], 3) => {}
         other => {
             return Err(format!(
-                "input {:?} is {other:?}, expected int32 [1, {size}, {size}, 3] (is detector.input_size right for this model?)",
+                "input {:?} is {other:?}, expected int32 [1, {h}, {w}, 3] (are detector.input_size and input_width right for this model?)",
                 inputs[0].name()
             ))
         }

@@ -11,7 +11,8 @@
 //! inferences a frame, rotating through the grid when it holds more), and
 //! the merge of the tiles' detections with the full-frame pass (`merge`:
 //! one detection per person, by keypoint similarity, the whole person
-//! kept over one cut by a tile's edge).
+//! kept over one cut by a tile's edge), and the removal of a person the
+//! model returned twice in one pass (`dedupe`).
 
 use super::decode::MAX_PERSONS;
 use crate::coco::oks;
@@ -289,27 +290,58 @@ fn overlapping(a: &DetPerson, b: &DetPerson) -> bool {
 /// Seen boxes from different passes overlapping this much are one person.
 const OVERLAP: f64 = 0.5;
 
-/// The same person, seen by two different passes?
-fn same_person(a: &DetPerson, b: &DetPerson) -> bool {
+/// Similar keypoints: at least `SHARED` seen by both at an OKS of `SAME`
+/// or more, either way round (the scale is the first one's keypoint box).
+/// Two people this alike are one, even within a pass: the model sometimes
+/// returns a person twice, keypoints a few pixels apart.
+fn similar(a: &DetPerson, b: &DetPerson) -> bool {
     let m = |a: &DetPerson, b: &DetPerson| oks(&a.keypoints, &b.keypoints, SEEN);
-    // Either way round: the scale is the truth's keypoint box.
-    let similar = [m(a, b), m(b, a)]
+    [m(a, b), m(b, a)]
         .into_iter()
         .flatten()
-        .any(|(o, n)| n >= SHARED && o >= SAME);
-    similar || part_of(a, b) || part_of(b, a) || overlapping(a, b)
+        .any(|(o, n)| n >= SHARED && o >= SAME)
+}
+
+/// The same person, seen by two different passes? Similar keypoints, a
+/// part of the other, or overlapping boxes.
+fn same_person(a: &DetPerson, b: &DetPerson) -> bool {
+    similar(a, b) || part_of(a, b) || part_of(b, a) || overlapping(a, b)
+}
+
+/// The better of two detections of one person: more seen keypoints (the
+/// whole person over a part), then the higher score.
+fn better(a: &DetPerson, b: &DetPerson) -> bool {
+    (seen(a), a.score) > (seen(b), b.score)
+}
+
+/// Drops the repeats among `dets[from..]` (one pass's detections: similar
+/// keypoints), keeping the better of each pair. Returns how many went.
+pub fn dedupe(dets: &mut Vec<DetPerson>, from: usize) -> usize {
+    let before = dets.len();
+    let mut i = from;
+    while i < dets.len() {
+        if let Some(j) = (i + 1..dets.len()).find(|&j| similar(&dets[i], &dets[j])) {
+            if better(&dets[j], &dets[i]) {
+                dets.swap(i, j);
+            }
+            dets.remove(j);
+        } else {
+            i += 1;
+        }
+    }
+    before - dets.len()
 }
 
 /// Merges `extra` (the tiles' detections in frame pixels, each with the
 /// number of its pass, 1 and up) into `dets[from..]` (the full-frame pass,
-/// pass 0). Detections of one pass are never merged (the model keeps
-/// people apart within a pass); across passes, one that matches a kept one
+/// pass 0). Detections of one pass are merged only when their keypoints are
+/// similar (the model keeps people apart within a pass, but now and then
+/// returns one twice); across passes, one that matches a kept one
 /// (similar keypoints, a part of it, or an overlapping box) is the same
 /// person, and the one with more seen keypoints stays (the whole person
 /// over a part cut by a tile's edge), the higher score on a tie. Returns
 /// how many persons `extra` added.
 pub fn merge(dets: &mut Vec<DetPerson>, from: usize, extra: &mut [(u8, DetPerson)]) -> usize {
-    let better = |a: &DetPerson, b: &DetPerson| (seen(a), a.score) > (seen(b), b.score);
     // Wholes first, so a part meets the whole it belongs to.
     extra.sort_by(|(_, a), (_, b)| {
         (seen(b), b.score)
@@ -321,10 +353,9 @@ pub fn merge(dets: &mut Vec<DetPerson>, from: usize, extra: &mut [(u8, DetPerson
     let full = dets.len();
     for (p, e) in extra.iter() {
         let kept = &dets[from..];
-        let same = kept
-            .iter()
-            .enumerate()
-            .position(|(i, d)| pass.get(i).is_none_or(|&q| q != *p) && same_person(d, e));
+        let same = kept.iter().enumerate().position(|(i, d)| {
+            (pass.get(i).is_none_or(|&q| q != *p) && same_person(d, e)) || similar(d, e)
+        });
         match same {
             Some(i) if better(e, &kept[i]) => {
                 dets[from + i] = e.clone();
@@ -404,6 +435,29 @@ mod tests {
         let mut extra = vec![(1, person(101.0, 50.0, 160.0, 0, 0.5))];
         assert_eq!(merge(&mut dets, 0, &mut extra), 0);
         assert_eq!((dets.len(), dets[0].score), (1, 0.5));
+        // A person the model returned twice in one pass is one.
+        let mut dets = vec![person(300.0, 50.0, 160.0, 0, 0.6)];
+        let mut again = person(304.0, 53.0, 158.0, 0, 0.5);
+        let mut extra = vec![(1, again.clone()), (1, person(301.0, 50.0, 160.0, 0, 0.4))];
+        assert_eq!(merge(&mut dets, 0, &mut extra), 0);
+        again.score = 0.7;
+        let mut full = vec![
+            person(300.0, 50.0, 160.0, 0, 0.6),
+            again,
+            person(90.0, 50.0, 160.0, 0, 0.6),
+        ];
+        assert_eq!(dedupe(&mut full, 0), 1);
+        assert_eq!(
+            (full.len(), full[0].score),
+            (2, 0.7),
+            "the better one stays"
+        );
+        // Two people side by side in one pass stay two.
+        let mut pair = vec![
+            person(100.0, 50.0, 160.0, 0, 0.6),
+            person(160.0, 50.0, 160.0, 0, 0.6),
+        ];
+        assert_eq!(dedupe(&mut pair, 0), 0);
         // Two people side by side stay two.
         let mut dets = vec![person(100.0, 50.0, 160.0, 0, 0.6)];
         let mut extra = vec![(1, person(160.0, 50.0, 160.0, 0, 0.6))];
