@@ -52,6 +52,36 @@ pub fn seen(obs: &Observation) -> usize {
     obs.conf.iter().filter(|&&c| c > 0.0).count()
 }
 
+/// Nose and both shoulders seen.
+pub fn upper_seen(obs: &Observation) -> bool {
+    [coco::NOSE, coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER]
+        .iter()
+        .all(|&k| obs.conf[k] > 0.0)
+}
+
+/// The box of the seen keypoints (min, max), ideal pixels.
+pub fn seen_box(obs: &Observation) -> Option<(DVec2, DVec2)> {
+    obs.uv
+        .iter()
+        .zip(obs.conf)
+        .filter(|(_, c)| *c > 0.0)
+        .fold(None, |b, (&p, _)| {
+            let (lo, hi) = b.unwrap_or((p, p));
+            Some((lo.min(p), hi.max(p)))
+        })
+}
+
+/// Whether the seen boxes of two observations overlap by at least half of
+/// the smaller one (boxes at least 1 px a side).
+pub fn overlapping(a: &Observation, b: &Observation) -> bool {
+    let (Some((a0, a1)), Some((b0, b1))) = (seen_box(a), seen_box(b)) else {
+        return false;
+    };
+    let area = |lo: DVec2, hi: DVec2| (hi - lo).max(DVec2::ONE).element_product();
+    let d = a1.min(b1) - a0.max(b0);
+    d.x > 0.0 && d.y > 0.0 && d.x * d.y >= 0.5 * area(a0, a1).min(area(b0, b1))
+}
+
 /// One frame's stature estimate from the floor plane: the standing ankle's ray
 /// meets the floor (at ankle height), and the eyes' ray is brought to the
 /// vertical line through that point (paper 4.1). None when the feet or eyes

@@ -87,6 +87,9 @@ pub struct TrackerStats {
     pub frames: u64,
     pub dropped_detections: u64,
     pub births_refused_full: u64,
+    /// Unassigned detections lying over a confirmed track's (see
+    /// `over_a_track`), not started.
+    pub births_refused_overlap: u64,
     pub swaps_fixed: u64,
     /// Persons fitted (matched or born) in the last step.
     pub fitted_last_step: usize,
@@ -270,9 +273,22 @@ impl Tracker {
         }
         for j in 0..nd {
             if !self.det_taken[j] {
-                self.birth(j);
+                self.birth(j, nd);
             }
         }
+    }
+
+    /// Whether unassigned detection `j` lies over one a confirmed track took
+    /// this frame (half its box or more): the same person seen twice (a
+    /// detector's repeat), or someone hidden behind them, either way no
+    /// second track.
+    fn over_a_track(&self, j: usize, nd: usize) -> bool {
+        (0..nd).any(|k| {
+            self.det_taken[k]
+                && self.assigner.col_assignment()[k]
+                    .is_some_and(|i| self.tracks[i].life.is_confirmed())
+                && init::overlapping(&self.obs[j], &self.obs[k])
+        })
     }
 
     /// Undistorts the detections into `self.obs`, best score first.
@@ -341,6 +357,10 @@ impl Tracker {
         };
         fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
+        // Seen face and shoulders are in view, even when the fit puts a
+        // shoulder a pixel past the image's edge (a person cut at the chest
+        // by the bottom edge would flicker out of the count).
+        t.in_view |= init::upper_seen(obs);
     }
 
     /// No detection for track `i`: it moves on at its root's velocity (a
@@ -359,8 +379,9 @@ impl Tracker {
         t.life.on_miss(self.dt, &self.life)
     }
 
-    /// Starts a candidate from unassigned detection `j` if it qualifies.
-    fn birth(&mut self, j: usize) {
+    /// Starts a candidate from unassigned detection `j` (of `nd`) if it
+    /// qualifies.
+    fn birth(&mut self, j: usize, nd: usize) {
         let obs = self.obs[j];
         let score = self.scores[j];
         // Design: candidates start from any kept detection, so a person
@@ -370,6 +391,10 @@ impl Tracker {
             || init::seen(&obs) < BIRTH_MIN_KEYPOINTS
             || !(init::torso_2d(&obs).is_some() || init::shoulders_seen(&obs))
         {
+            return;
+        }
+        if self.over_a_track(j, nd) {
+            self.stats.births_refused_overlap += 1;
             return;
         }
         let Some(i) = self.tracks.iter().position(|t| !t.active) else {
