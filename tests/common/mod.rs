@@ -1,5 +1,7 @@
 //! Shared by the integration tests: running the `mocapd` binary.
 
+pub mod broker;
+pub mod crowd;
 pub mod daemon;
 
 use std::io::Write;

@@ -5,7 +5,7 @@ poses JSON lines of the same run (docs/formats.md).
 
 usage: can_decode.py DBC CANDUMP_LOG POSES_JSONL
 
-Prints one JSON line (frames, persons, max_err_mm, states) and exits 0, or
+Prints one JSON line (frames, persons, max_count, max_err_mm, states) and exits 0, or
 prints what disagrees and exits 1.
 """
 
@@ -77,7 +77,7 @@ def main():
     cycles = decode(db, log)
     if not cycles:
         fail(f"{log}: no Status frame")
-    seen, persons, max_err, names = [], 0, 0.0, []
+    seen, persons, max_err, names, max_count = [], 0, 0.0, [], 0
     prev_seq = None
     for c in cycles:
         st = c["status"]
@@ -94,6 +94,7 @@ def main():
             fail(f"line {c['line']}: Frame {frame} is not in {poses_path}")
         want = poses[frame]
         seen.append(frame)
+        max_count = max(max_count, st["PersonCount"])
         if st["PersonCount"] != want["count"]:
             fail(f"frame {frame}: PersonCount {st['PersonCount']}, poses count {want['count']}")
         sent = st["PersonsSent"]
@@ -120,6 +121,7 @@ def main():
     print(json.dumps({
         "frames": seen,
         "persons": persons,
+        "max_count": max_count,
         "max_err_mm": round(max_err * 1000, 4),
         "states": names,
         "is_fd": [m.is_fd for m in db.messages][:1] == [True],
