@@ -173,6 +173,25 @@ fn nine_people_are_counted_through_the_tracker_to_mqtt_and_can() {
     assert_eq!(s["max_count"], 9, "{s}");
     assert!(s["frames"].as_array().unwrap().len() >= 75, "{s}");
     assert!(s["persons"].as_u64().unwrap() >= 9 * 70, "{s}");
+
+    // The default tiles (auto, 2x2, 3 inferences: the grid swept over two
+    // frames, each tile's people carried to the other) count nine in 116.
+    let d2 = d.join("defaults");
+    std::fs::create_dir_all(&d2).unwrap();
+    let cfg = nine_config(
+        &d2,
+        &scene,
+        &broker,
+        "[tracking]\nmax_persons = 12\nbirth_score = 0.3\n",
+    );
+    run(&cfg);
+    let poses = common::daemon::lines(&d2.join("poses.jsonl"));
+    let counts: Vec<u64> = poses.iter().map(|p| p["count"].as_u64().unwrap()).collect();
+    let nine = counts.iter().filter(|&&n| n == 9).count();
+    assert!(
+        nine >= 110,
+        "default tiles: nine in {nine} of 120 frames: {counts:?}"
+    );
 }
 
 #[test]

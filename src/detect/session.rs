@@ -138,6 +138,9 @@ pub struct Detector {
     chosen: Vec<Rect>,
     extra: Vec<DetPerson>,
     tagged: Vec<(u8, DetPerson)>,
+    carried: tiles::Carried,
+    /// Frames seen (detect calls).
+    frames: u64,
 }
 
 fn optimization(level: &str) -> GraphOptimizationLevel {
@@ -193,6 +196,8 @@ impl Detector {
             chosen: Vec::new(),
             extra: Vec::new(),
             tagged: Vec::new(),
+            carried: tiles::Carried::default(),
+            frames: 0,
         };
         let blank = Frame {
             width: iw,
@@ -231,7 +236,10 @@ impl Detector {
         chosen.extend_from_slice(tiles);
         timing.tiled = why;
         timing.saturated = n >= MAX_PERSONS && chosen.is_empty();
-        if !chosen.is_empty() {
+        self.frames += 1;
+        if chosen.is_empty() {
+            self.carried.clear();
+        } else {
             let (mut extra, mut tagged) = (
                 std::mem::take(&mut self.extra),
                 std::mem::take(&mut self.tagged),
@@ -241,11 +249,14 @@ impl Detector {
                 extra.clear();
                 let (_, n) = self.pass(frame, Some(tile), &mut extra, &mut timing)?;
                 timing.saturated |= n >= MAX_PERSONS;
+                self.carried.keep(tile, self.frames, &extra);
                 tagged.extend(extra.drain(..).map(|d| (i as u8 + 1, d)));
             }
             let t = Instant::now();
             let added = tiles::merge(out, start, &mut tagged);
             self.plan.found(added > 0);
+            let within = self.plan.rotation() - 1;
+            self.carried.add(out, start, self.frames, within);
             timing.decode_ns += t.elapsed().as_nanos() as u64;
             (self.extra, self.tagged) = (extra, tagged);
         }

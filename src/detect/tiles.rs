@@ -11,8 +11,9 @@
 //! inferences a frame, rotating through the grid when it holds more), and
 //! the merge of the tiles' detections with the full-frame pass (`merge`:
 //! one detection per person, by keypoint similarity, the whole person
-//! kept over one cut by a tile's edge), and the removal of a person the
-//! model returned twice in one pass (`dedupe`).
+//! kept over one cut by a tile's edge), the removal of a person the
+//! model returned twice in one pass (`dedupe`), and the tiles' last
+//! detections carried over the frames of a sweep that skip them (`Carried`).
 
 use super::decode::MAX_PERSONS;
 use crate::coco::oks;
@@ -218,6 +219,63 @@ impl TilePlan {
     /// After the merge: whether the tiles added anyone the full pass missed.
     pub fn found(&mut self, added: bool) {
         self.found = added;
+    }
+
+    /// Frames a sweep of the whole grid takes (1 when every tile runs each
+    /// frame).
+    pub fn rotation(&self) -> u64 {
+        let budget = self.s.max_inferences.saturating_sub(1).max(1) as usize;
+        self.tiles.len().div_ceil(budget).max(1) as u64
+    }
+}
+
+/// The last detections of each tile, carried to the frames of a sweep that
+/// do not run it, so a person only a tile sees stays in every frame while
+/// the grid is swept (a tracker would drop them on the frames between).
+#[derive(Debug, Default)]
+pub struct Carried {
+    /// Per tile: when it last ran (the detector's frame count) and what it
+    /// found.
+    tiles: Vec<(Rect, u64, Vec<DetPerson>)>,
+}
+
+impl Carried {
+    /// Forgets everything (tiles stopped, or the grid changed).
+    pub fn clear(&mut self) {
+        self.tiles.clear();
+    }
+
+    /// What `tile` found on frame `at`.
+    pub fn keep(&mut self, tile: Rect, at: u64, dets: &[DetPerson]) {
+        let i = match self.tiles.iter().position(|(r, _, _)| *r == tile) {
+            Some(i) => i,
+            None => {
+                self.tiles.push((tile, at, Vec::new()));
+                self.tiles.len() - 1
+            }
+        };
+        let (_, when, kept) = &mut self.tiles[i];
+        *when = at;
+        kept.clear();
+        kept.extend_from_slice(dets);
+    }
+
+    /// Adds to `dets[from..]` the persons of the tiles that did not run on
+    /// frame `now` but ran within the last `within` frames, unless they are
+    /// already there (the same person by `same_person`). Returns how many.
+    pub fn add(&self, dets: &mut Vec<DetPerson>, from: usize, now: u64, within: u64) -> usize {
+        let before = dets.len();
+        for (_, when, kept) in &self.tiles {
+            if *when >= now || now - when > within {
+                continue;
+            }
+            for d in kept {
+                if !dets[from..].iter().any(|k| same_person(k, d)) {
+                    dets.push(d.clone());
+                }
+            }
+        }
+        dets.len() - before
     }
 }
 
@@ -462,6 +520,39 @@ mod tests {
         let mut dets = vec![person(100.0, 50.0, 160.0, 0, 0.6)];
         let mut extra = vec![(1, person(160.0, 50.0, 160.0, 0, 0.6))];
         assert_eq!(merge(&mut dets, 0, &mut extra), 1);
+    }
+
+    #[test]
+    fn a_tile_s_people_are_carried_over_the_frames_it_is_skipped() {
+        let tile = Rect {
+            x: 0,
+            y: 0,
+            w: 300,
+            h: 300,
+        };
+        let (far, near) = (
+            person(100.0, 50.0, 60.0, 0, 0.4),
+            person(250.0, 50.0, 160.0, 0, 0.6),
+        );
+        let mut c = Carried::default();
+        c.keep(tile, 1, &[far.clone(), near.clone()]);
+        // Frame 2, the tile skipped: the one the full pass missed is added.
+        let mut dets = vec![near.clone()];
+        assert_eq!(c.add(&mut dets, 0, 2, 1), 1);
+        assert_eq!(dets[1].score, 0.4);
+        // Not on the frame it ran, nor once the sweep is over.
+        let mut dets = vec![near.clone()];
+        assert_eq!(c.add(&mut dets, 0, 1, 1), 0);
+        assert_eq!(c.add(&mut dets, 0, 3, 1), 0);
+        // A tile that ran again replaces what it found.
+        c.keep(tile, 3, &[]);
+        assert_eq!(c.add(&mut dets, 0, 4, 1), 0);
+        c.keep(tile, 4, &[far]);
+        c.clear();
+        assert_eq!(c.add(&mut dets, 0, 5, 1), 0);
+        let mut p = TilePlan::new(settings(TileMode::Always, 3));
+        p.choose(640, 480, &[], 0.4);
+        assert_eq!(p.rotation(), 2, "four tiles, two a frame");
     }
 
     fn settings(mode: TileMode, max_inferences: u32) -> TileSettings {
