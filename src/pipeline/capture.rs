@@ -16,6 +16,33 @@ use std::time::{Duration, Instant};
 /// Opens the source anew (after a lost camera, or to loop a file).
 pub type Opener = Box<dyn FnMut() -> Result<Box<dyn FrameSource>, SourceError> + Send>;
 
+/// The frames this pipeline's sources skipped: those of the sources
+/// replaced so far (reopens, loops) plus the current one's, less what a
+/// source kept over a reload had skipped before this pipeline.
+struct Skipped {
+    retired: u64,
+    earlier: u64,
+}
+
+impl Skipped {
+    fn new(source: &dyn FrameSource) -> Skipped {
+        Skipped {
+            retired: 0,
+            earlier: source.skipped_frames(),
+        }
+    }
+
+    /// `source` is about to be replaced.
+    fn retire(&mut self, source: &dyn FrameSource) {
+        self.retired += source.skipped_frames() - self.earlier;
+        self.earlier = 0;
+    }
+
+    fn total(&self, source: &dyn FrameSource) -> u64 {
+        self.retired + source.skipped_frames() - self.earlier
+    }
+}
+
 /// Backoff between reopen attempts of a lost camera.
 const BACKOFF: (Duration, Duration) = (Duration::from_millis(250), Duration::from_secs(8));
 
@@ -83,16 +110,12 @@ impl Capture {
         // a source kept over a reload) are `index_base` and `t_base`.
         let mut numbering = Numbering::new(1.0 / self.cfg.fps);
         let mut clock: Option<(Instant, f64)> = None;
-        // Skipped frames of the sources replaced so far (reopens, loops),
-        // less those a kept source had skipped before this pipeline.
-        let mut skipped_before = 0;
-        let mut skipped_earlier = self.source.skipped_frames();
+        let mut skipped = Skipped::new(&*self.source);
         while !self.stop.load(Ordering::Relaxed) {
             let got = match self.source.next_frame(&mut buf.frame) {
                 Ok(got) => got,
                 Err(e) if self.live && !self.stop.load(Ordering::Relaxed) => {
-                    skipped_before += self.source.skipped_frames() - skipped_earlier;
-                    skipped_earlier = 0;
+                    skipped.retire(&*self.source);
                     self.lost(&e);
                     // The reopened camera counts from 0: continue the run's
                     // frame numbers and time, as a loop does.
@@ -111,8 +134,7 @@ impl Capture {
                     return Ok(false);
                 };
                 (self.index_base, self.t_base) = (i, t);
-                skipped_before += self.source.skipped_frames() - skipped_earlier;
-                skipped_earlier = 0;
+                skipped.retire(&*self.source);
                 self.source = (self.reopen)()?;
                 continue;
             }
@@ -124,10 +146,9 @@ impl Capture {
                 let due = start + Duration::from_secs_f64((buf.frame.t - t0).max(0.0));
                 sleep_until(due, &self.stop);
             }
-            self.stats.skipped_source.store(
-                skipped_before + self.source.skipped_frames() - skipped_earlier,
-                Ordering::Relaxed,
-            );
+            self.stats
+                .skipped_source
+                .store(skipped.total(&*self.source), Ordering::Relaxed);
             self.stats.frames_in.fetch_add(1, Ordering::Relaxed);
             match self.slot.put(&mut buf) {
                 Ok(true) => {
