@@ -44,17 +44,35 @@ pub struct Scene {
     pub cells: Vec<Cell>,
 }
 
-fn ffmpeg(filter: &str, frames: u32, out: &Path) {
+/// Makes `dir/name.y4m` of `frames` frames with the ffmpeg `filter` on
+/// carphone: a `width` x `height` scene with people in `cells`.
+fn scene(
+    dir: &Path,
+    name: &str,
+    filter: &str,
+    frames: u32,
+    size: (u32, u32),
+    cells: Vec<Cell>,
+) -> Scene {
+    let path = dir.join(format!("{name}.y4m"));
     let ok = Command::new("ffmpeg")
         .args(["-loglevel", "error", "-y", "-i"])
         .arg(Path::new(ROOT).join("target/clips/carphone_pristine.y4m"))
         .args(["-filter_complex", filter, "-frames:v", &frames.to_string()])
         .args(["-pix_fmt", "yuv420p"])
-        .arg(out)
+        .arg(&path)
         .status()
         .expect("ffmpeg runs (run scripts/setup.sh)")
         .success();
-    assert!(ok, "ffmpeg made no {}", out.display());
+    assert!(ok, "ffmpeg made no {}", path.display());
+    Scene {
+        name: name.into(),
+        path,
+        width: size.0,
+        height: size.1,
+        frames,
+        cells,
+    }
 }
 
 /// `cols` x `rows` equal cells of `cw` x `ch`, `gap` px apart, the grid
@@ -76,19 +94,15 @@ fn cells(cols: u32, rows: u32, (cw, ch): (u32, u32), gap: u32, (w, h): (u32, u32
 /// `cols` x `rows` consecutive carphone frames a frame, full size: as many
 /// frames as the clip fills.
 pub fn mosaic(dir: &Path, cols: u32, rows: u32) -> Scene {
-    let name = format!("mosaic{}", cols * rows);
-    let path = dir.join(format!("{name}.y4m"));
-    let frames = FRAMES / (cols * rows);
-    ffmpeg(&format!("tile={cols}x{rows}"), frames, &path);
-    let (width, height) = (cols * W, rows * H);
-    Scene {
-        name,
-        path,
-        width,
-        height,
-        frames,
-        cells: cells(cols, rows, (W, H), 0, (width, height)),
-    }
+    let size = (cols * W, rows * H);
+    scene(
+        dir,
+        &format!("mosaic{}", cols * rows),
+        &format!("tile={cols}x{rows}"),
+        FRAMES / (cols * rows),
+        size,
+        cells(cols, rows, (W, H), 0, size),
+    )
 }
 
 /// `cols` x `rows` consecutive carphone frames a frame, each shrunk so the
@@ -100,32 +114,23 @@ pub fn far(dir: &Path, cols: u32, rows: u32, person_px: u32, (width, height): (u
     let gap = ((width - cols * cw) / cols).min((height - rows * ch) / rows) & !1;
     let cells = cells(cols, rows, (cw, ch), gap, (width, height));
     let (x0, y0) = (cells[0].x as u32, cells[0].y as u32);
-    let name = format!("far{person_px}");
-    let path = dir.join(format!("{name}.y4m"));
-    let frames = FRAMES / (cols * rows);
-    ffmpeg(
+    scene(
+        dir,
+        &format!("far{person_px}"),
         &format!(
             "scale={cw}:{ch},tile={cols}x{rows}:padding={gap}:color=gray,\
              pad={width}:{height}:{x0}:{y0}:color=gray"
         ),
-        frames,
-        &path,
-    );
-    Scene {
-        name,
-        path,
-        width,
-        height,
-        frames,
+        FRAMES / (cols * rows),
+        (width, height),
         cells,
-    }
+    )
 }
 
 /// Nine people for 120 frames: carphone nine times in a 3x3 grid, the k-th
 /// copy 13 k frames on (running on backwards and mirrored where the clip
 /// ends), so no two cells show the same frame.
 pub fn crowd(dir: &Path) -> Scene {
-    let path = dir.join("crowd9.y4m");
     let mut f =
         String::from("[0]split=2[a][b];[b]reverse,hflip[r];[a][r]concat=n=2:v=1:a=0,split=9");
     for k in 0..9 {
@@ -143,15 +148,15 @@ pub fn crowd(dir: &Path) -> Scene {
         f += &format!("[c{k}]");
     }
     f += "xstack=inputs=9:grid=3x3";
-    ffmpeg(&f, FRAMES, &path);
-    Scene {
-        name: "crowd9".into(),
-        path,
-        width: 3 * W,
-        height: 3 * H,
-        frames: FRAMES,
-        cells: cells(3, 3, (W, H), 0, (3 * W, 3 * H)),
-    }
+    let size = (3 * W, 3 * H);
+    scene(
+        dir,
+        "crowd9",
+        &f,
+        FRAMES,
+        size,
+        cells(3, 3, (W, H), 0, size),
+    )
 }
 
 /// Detections with at least this score count.
