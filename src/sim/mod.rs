@@ -3,9 +3,13 @@
 //! scene uses exactly what `mocapd fit` will) and cast (its [`Script`]s, one
 //! per person; `scripts` holds the choreography: the scripts and the gait and
 //! gesture joint angles people move with). `scene` turns a scenario into
-//! ground truth and noisy detections; `eval` scores poses against the truth.
+//! ground truth and noisy detections; `eval` scores poses against the truth;
+//! `bvh` reads motion capture files and `mocap` turns a clip into COCO
+//! keypoints of a person of a given stature (for scenes of real motion).
 
+pub mod bvh;
 pub mod eval;
+pub mod mocap;
 pub mod scene;
 mod scripts;
 

@@ -1,0 +1,262 @@
+//! Real motion for the benchmark: a BVH clip (the CMU rigs of
+//! `../shared/mocap/`, read by `bvh`) as COCO-17 keypoints, in metres,
+//! resampled to the scene's frame rate, the person scaled to a given
+//! stature (by the legs, to the anthropometric tables' average adult) and
+//! standing on the floor (y = 0, y up, the file's axes).
+//!
+//! Body keypoints are joints of the rig (the shoulder is where the upper arm
+//! starts, and so on). The face is not in the rigs but for the eyes: the
+//! nose and the ears are placed from the eyes and the head's axes (up from
+//! the neck, left from the right eye to the left), at distances in eye
+//! spans, from the proportions of an adult head. Rigs without eye joints
+//! (the raw CMU skeleton) are refused for now, naming what is missing.
+
+use super::bvh::Bvh;
+use crate::body::anthropometry::BodyDims;
+use glam::DVec3;
+
+/// The joints of a rig that are COCO's, shoulders to ankles in COCO order
+/// (left, right), then the head, the neck and the eyes (left, right).
+struct Rig {
+    name: &'static str,
+    body: [&'static str; 12],
+    head: &'static str,
+    neck: &'static str,
+    eyes: [&'static str; 2],
+}
+
+const RIGS: [Rig; 2] = [
+    Rig {
+        name: "cgspeed Daz",
+        body: [
+            "lShldr", "rShldr", "lForeArm", "rForeArm", "lHand", "rHand", "lThigh", "rThigh",
+            "lShin", "rShin", "lFoot", "rFoot",
+        ],
+        head: "head",
+        neck: "neck",
+        eyes: ["leftEye", "rightEye"],
+    },
+    Rig {
+        name: "Reallusion CC_Base",
+        body: [
+            "CC_Base_L_Upperarm",
+            "CC_Base_R_Upperarm",
+            "CC_Base_L_Forearm",
+            "CC_Base_R_Forearm",
+            "CC_Base_L_Hand",
+            "CC_Base_R_Hand",
+            "CC_Base_L_Thigh",
+            "CC_Base_R_Thigh",
+            "CC_Base_L_Calf",
+            "CC_Base_R_Calf",
+            "CC_Base_L_Foot",
+            "CC_Base_R_Foot",
+        ],
+        head: "CC_Base_Head",
+        neck: "CC_Base_NeckTwist01",
+        eyes: ["CC_Base_L_Eye", "CC_Base_R_Eye"],
+    },
+];
+
+/// The face in eye spans (the eyes' distance, about 6.3 cm): the nose tip
+/// in front of and below the eyes, the ears to the side, behind and below.
+const NOSE_AHEAD: f64 = 0.4;
+const NOSE_BELOW: f64 = 0.5;
+const EAR_SIDE: f64 = 1.15;
+const EAR_BEHIND: f64 = 1.3;
+const EAR_BELOW: f64 = 0.3;
+
+/// A clip's keypoints, ready to place in a scene.
+#[derive(Debug, Clone)]
+pub struct Motion {
+    pub rig: &'static str,
+    pub fps: f64,
+    pub stature: f64,
+    /// COCO-17 per frame, metres, y up, the lowest ankle of the clip at
+    /// ankle height.
+    pub frames: Vec<[DVec3; 17]>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum MotionError {
+    #[error("{0}")]
+    Bvh(#[from] super::bvh::BvhError),
+    #[error("not a rig this benchmark reads ({known}): no joint {missing:?}")]
+    Rig { known: String, missing: String },
+    #[error(
+        "{frames} frames of {fps} fps, less than one frame at {want} fps after skipping {skip_s} s"
+    )]
+    Short {
+        frames: usize,
+        fps: f64,
+        want: f64,
+        skip_s: f64,
+    },
+}
+
+/// The COCO-17 keypoints of one frame's joint positions `p`, in the file's
+/// units, for the rig's joint indices `ix` (body, head, neck, eyes).
+fn coco(p: &[DVec3], ix: &[usize; 16]) -> [DVec3; 17] {
+    let at = |k: usize| p[ix[k]];
+    let (head, neck, le, re) = (at(12), at(13), at(14), at(15));
+    let span = le.distance(re).max(1e-9);
+    let left = (le - re) / span;
+    let rise = head - neck;
+    let up = (rise - rise.dot(left) * left).normalize_or(DVec3::Y);
+    let ahead = left.cross(up);
+    let mid = (le + re) / 2.0;
+    let ear = |side: f64| {
+        mid + left * (side * EAR_SIDE * span)
+            - ahead * (EAR_BEHIND * span)
+            - up * (EAR_BELOW * span)
+    };
+    let mut out = [DVec3::ZERO; 17];
+    out[0] = mid + ahead * (NOSE_AHEAD * span) - up * (NOSE_BELOW * span);
+    (out[1], out[2], out[3], out[4]) = (le, re, ear(1.0), ear(-1.0));
+    for k in 0..12 {
+        out[5 + k] = at(k);
+    }
+    out
+}
+
+impl Motion {
+    /// The clip `bvh` at `fps`, from `skip_s` seconds in (the CMU Daz
+    /// files start with a rest pose and a ramp: 0.05 s), scaled to
+    /// `stature` metres.
+    pub fn from_bvh(bvh: &Bvh, fps: f64, skip_s: f64, stature: f64) -> Result<Motion, MotionError> {
+        let rig = RIGS
+            .iter()
+            .map(|r| {
+                let names = r.body.iter().chain([&r.head, &r.neck]).chain(r.eyes.iter());
+                let ix: Result<Vec<usize>, String> = names
+                    .map(|n| bvh.find(n).ok_or_else(|| n.to_string()))
+                    .collect();
+                (r, ix)
+            })
+            .min_by_key(|(_, ix)| ix.is_err());
+        let (rig, ix) = match rig {
+            Some((r, Ok(ix))) => (r, ix),
+            Some((_, Err(missing))) => {
+                return Err(MotionError::Rig {
+                    known: RIGS.iter().map(|r| r.name).collect::<Vec<_>>().join(", "),
+                    missing,
+                })
+            }
+            None => unreachable!("RIGS is not empty"),
+        };
+        let ix: [usize; 16] = ix.try_into().expect("16 joints");
+        let src_fps = 1.0 / bvh.frame_time;
+        let last = (bvh.frames() - 1) as f64 / src_fps;
+        let n = ((last - skip_s) * fps).floor() as i64 + 1;
+        if n < 1 || skip_s > last {
+            return Err(MotionError::Short {
+                frames: bvh.frames(),
+                fps: src_fps,
+                want: fps,
+                skip_s,
+            });
+        }
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let mut raw = Vec::with_capacity(n as usize);
+        for k in 0..n {
+            // Linear between the two source frames around t.
+            let s = (skip_s + k as f64 / fps) * src_fps;
+            let i = (s.floor() as usize).min(bvh.frames() - 1);
+            let w = (s - i as f64).clamp(0.0, 1.0);
+            bvh.positions(i, &mut a);
+            bvh.positions((i + 1).min(bvh.frames() - 1), &mut b);
+            let p: Vec<DVec3> = a.iter().zip(&b).map(|(x, y)| x.lerp(*y, w)).collect();
+            raw.push(coco(&p, &ix));
+        }
+        // Scaled by the legs (hip to knee to ankle: rigid bones, so any
+        // pose, a jump's flight too, gives the same), to an average adult's
+        // of `stature`; the lowest ankle of the clip at its height.
+        let dims = BodyDims::from_stature(stature);
+        let leg = |f: &[DVec3; 17]| {
+            let side = |h: usize| f[h].distance(f[h + 2]) + f[h + 2].distance(f[h + 4]);
+            (side(11) + side(12)) / 2.0
+        };
+        let mut legs: Vec<f64> = raw.iter().map(leg).collect();
+        legs.sort_by(f64::total_cmp);
+        let scale = (dims.thigh + dims.shank) / legs[legs.len() / 2].max(1e-9);
+        let floor = raw
+            .iter()
+            .map(|f| f[15].y.min(f[16].y))
+            .fold(f64::MAX, f64::min);
+        let lift = DVec3::Y * dims.ankle_height;
+        let frames = raw
+            .iter()
+            .map(|f| f.map(|p| (p - DVec3::Y * floor) * scale + lift))
+            .collect();
+        Ok(Motion {
+            rig: rig.name,
+            fps,
+            stature,
+            frames,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn walk() -> Motion {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/mocap/02_01.bvh");
+        let b = Bvh::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
+        Motion::from_bvh(&b, 30.0, 0.05, 1.8).unwrap()
+    }
+
+    #[test]
+    fn a_cmu_walk_becomes_an_upright_walker_facing_where_he_goes() {
+        let m = walk();
+        assert_eq!(m.rig, "cgspeed Daz");
+        // 344 frames at 120 fps from 0.05 s: 2.81 s at 30 fps.
+        assert_eq!(m.frames.len(), 85);
+        let dims = BodyDims::from_stature(1.8);
+        let (first, last) = (m.frames[0], m.frames[84]);
+        let hip = |f: &[DVec3; 17]| (f[11] + f[12]) / 2.0;
+        let go = (hip(&last) - hip(&first)).with_y(0.0).normalize();
+        for f in &m.frames {
+            let eyes = (f[1] + f[2]) / 2.0;
+            // On the floor, scaled to 1.8 m: eyes near 0.936 x 1.8 = 1.68.
+            assert!(eyes.y > 1.55 && eyes.y < 1.78, "{eyes}");
+            assert!(f[15].y.min(f[16].y) >= dims.ankle_height - 1e-9);
+            // The nose leads, the ears trail, the left side is on the left.
+            let centre = (f[3] + f[4]) / 2.0;
+            assert!((f[0] - centre).dot(go) > 0.05, "the nose ahead of the ears");
+            let left = DVec3::Y.cross(go);
+            assert!((f[5] - f[6]).dot(left) > 0.2, "shoulders");
+            assert!((f[11] - f[12]).dot(left) > 0.1, "hips");
+            assert!((f[3] - f[4]).dot(left) > 0.1, "ears");
+            // The legs are an average 1.8 m adult's.
+            let leg = f[11].distance(f[13]) + f[13].distance(f[15]);
+            assert!((leg - dims.thigh - dims.shank).abs() < 0.03, "{leg}");
+        }
+        // The lowest ankle is at ankle height.
+        let low = m
+            .frames
+            .iter()
+            .map(|f| f[15].y.min(f[16].y))
+            .fold(9.0, f64::min);
+        assert!((low - dims.ankle_height).abs() < 1e-9);
+    }
+
+    #[test]
+    fn unknown_rigs_and_short_clips_are_named() {
+        let arm =
+            "HIERARCHY\nROOT hip\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n}\n\
+                   MOTION\nFrames: 1\nFrame Time: 0.01\n0 0 0\n";
+        let b = Bvh::parse(arm).unwrap();
+        let e = Motion::from_bvh(&b, 30.0, 0.0, 1.7)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no joint") && e.contains("cgspeed Daz"), "{e}");
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/mocap/02_01.bvh");
+        let b = Bvh::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let e = Motion::from_bvh(&b, 30.0, 10.0, 1.7)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("344 frames") && e.contains("10 s"), "{e}");
+    }
+}
