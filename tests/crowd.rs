@@ -71,6 +71,34 @@ fn tiles_find_the_nine_people_the_full_frame_caps_at_six() {
     );
 }
 
+#[test]
+fn a_wide_input_sees_a_wide_mosaic_larger() {
+    // 8 people in 704x288: the square 256 input sees them at 0.36, a
+    // 608x256 one at 0.86 (the frame's aspect at height 256).
+    let d = common::daemon::dir("crowd", "wide");
+    let scene = crowd::mosaic(&d, 4, 2);
+    let total = |v: Vec<Tally>| {
+        let mut all = Tally::default();
+        for t in v {
+            all += t;
+        }
+        all
+    };
+    let square = total(detect(&d, &scene, "square", "tiles = \"off\""));
+    let wide = total(detect(
+        &d,
+        &scene,
+        "wide",
+        "tiles = \"off\"\ninput_width = 608",
+    ));
+    assert_eq!(square.people, 120);
+    assert!(
+        wide.found > square.found + 3,
+        "wide {wide:?}, square {square:?}"
+    );
+    assert_eq!((wide.duplicates, wide.strays), (0, 0), "{wide:?}");
+}
+
 /// `[sinks.mqtt]` on `broker` (every poses message) and `[sinks.can]` to
 /// a candump log, with `extra` config, on the nine-person clip.
 fn nine_config(d: &Path, scene: &Scene, broker: &Broker, extra: &str) -> PathBuf {
