@@ -4,12 +4,14 @@
 //! per person; `scripts` holds the choreography: the scripts and the gait and
 //! gesture joint angles people move with). `scene` turns a scenario into
 //! ground truth and noisy detections; `eval` scores poses against the truth;
-//! `bvh` reads motion capture files and `mocap` turns a clip into COCO
-//! keypoints of a person of a given stature (for scenes of real motion).
+//! `bvh` reads motion capture files, `mocap` turns a clip into COCO
+//! keypoints of a person of a given stature, and `performer` places one in
+//! a scene (for scenes of real motion).
 
 pub mod bvh;
 pub mod eval;
 pub mod mocap;
+pub mod performer;
 pub mod scene;
 mod scripts;
 
