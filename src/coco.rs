@@ -87,6 +87,27 @@ pub fn oks(
     Some((sum / n as f64, n))
 }
 
+/// The box (min, max) of `points`; None when there are none.
+pub fn bounds(points: impl IntoIterator<Item = glam::DVec2>) -> Option<(glam::DVec2, glam::DVec2)> {
+    points.into_iter().fold(None, |b, p| {
+        let (lo, hi) = b.unwrap_or((p, p));
+        Some((lo.min(p), hi.max(p)))
+    })
+}
+
+/// Whether boxes `a` and `b` (min, max) overlap by at least `share` of the
+/// smaller one's area (a side shorter than 1 px counted as 1).
+pub fn boxes_overlap(
+    a: (glam::DVec2, glam::DVec2),
+    b: (glam::DVec2, glam::DVec2),
+    share: f64,
+) -> bool {
+    let area =
+        |(lo, hi): (glam::DVec2, glam::DVec2)| (hi - lo).max(glam::DVec2::ONE).element_product();
+    let d = a.1.min(b.1) - a.0.max(b.0);
+    d.x > 0.0 && d.y > 0.0 && d.x * d.y >= share * area(a).min(area(b))
+}
+
 /// The 12 body joints (shoulders to ankles) used for MPJPE.
 pub const BODY_JOINTS: [usize; 12] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
 

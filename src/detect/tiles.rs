@@ -16,8 +16,9 @@
 //! detections carried over the frames of a sweep that skip them (`Carried`).
 
 use super::decode::MAX_PERSONS;
-use crate::coco::oks;
+use crate::coco::{bounds, boxes_overlap, oks};
 use crate::formats::DetPerson;
+use glam::DVec2;
 
 /// A part of the frame, in frame pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -284,7 +285,7 @@ impl Carried {
 /// face keypoints span little height but much width); a far person is
 /// small both ways.
 fn extent_px(d: &DetPerson) -> f64 {
-    seen_box(d).map_or(0.0, |(x0, y0, x1, y1)| (x1 - x0).max(y1 - y0))
+    seen_box(d).map_or(0.0, |(lo, hi)| (hi - lo).max_element())
 }
 
 /// Keypoints above this confidence count as seen (the merge, the size of a
@@ -302,15 +303,19 @@ fn part_of(a: &DetPerson, b: &DetPerson) -> bool {
     if na == 0 || na >= nb {
         return false;
     }
-    let Some((x0, y0, x1, y1)) = seen_box(b) else {
+    let Some((lo, hi)) = seen_box(b) else {
         return false;
     };
-    let (mx, my) = (0.1 * (x1 - x0), 0.1 * (y1 - y0));
+    let margin = 0.1 * (hi - lo);
+    let (lo, hi) = (lo - margin, hi + margin);
     let inside = a
         .keypoints
         .iter()
         .filter(|k| k[2] > SEEN)
-        .filter(|k| (x0 - mx..=x1 + mx).contains(&k[0]) && (y0 - my..=y1 + my).contains(&k[1]))
+        .filter(|k| {
+            let p = DVec2::new(k[0], k[1]);
+            p.cmpge(lo).all() && p.cmple(hi).all()
+        })
         .count();
     inside as f64 >= PART * na as f64
 }
@@ -323,15 +328,14 @@ fn seen(d: &DetPerson) -> usize {
 /// The share of a part's keypoints that must lie in the whole's box.
 const PART: f64 = 0.8;
 
-/// The box of a detection's seen keypoints: (x0, y0, x1, y1).
-fn seen_box(d: &DetPerson) -> Option<(f64, f64, f64, f64)> {
-    d.keypoints
-        .iter()
-        .filter(|k| k[2] > SEEN)
-        .fold(None, |b, k| {
-            let (x0, y0, x1, y1) = b.unwrap_or((k[0], k[1], k[0], k[1]));
-            Some((x0.min(k[0]), y0.min(k[1]), x1.max(k[0]), y1.max(k[1])))
-        })
+/// The box (min, max) of a detection's seen keypoints.
+fn seen_box(d: &DetPerson) -> Option<(DVec2, DVec2)> {
+    bounds(
+        d.keypoints
+            .iter()
+            .filter(|k| k[2] > SEEN)
+            .map(|k| DVec2::new(k[0], k[1])),
+    )
 }
 
 /// Whether the seen boxes of `a` and `b` overlap by at least `OVERLAP` of
@@ -340,9 +344,7 @@ fn overlapping(a: &DetPerson, b: &DetPerson) -> bool {
     let (Some(p), Some(q)) = (seen_box(a), seen_box(b)) else {
         return false;
     };
-    let area = |r: (f64, f64, f64, f64)| (r.2 - r.0).max(1.0) * (r.3 - r.1).max(1.0);
-    let (w, h) = (p.2.min(q.2) - p.0.max(q.0), p.3.min(q.3) - p.1.max(q.1));
-    w > 0.0 && h > 0.0 && w * h >= OVERLAP * area(p).min(area(q))
+    boxes_overlap(p, q, OVERLAP)
 }
 
 /// Seen boxes from different passes overlapping this much are one person.

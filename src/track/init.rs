@@ -61,25 +61,22 @@ pub fn upper_seen(obs: &Observation) -> bool {
 
 /// The box of the seen keypoints (min, max), ideal pixels.
 pub fn seen_box(obs: &Observation) -> Option<(DVec2, DVec2)> {
-    obs.uv
-        .iter()
-        .zip(obs.conf)
-        .filter(|(_, c)| *c > 0.0)
-        .fold(None, |b, (&p, _)| {
-            let (lo, hi) = b.unwrap_or((p, p));
-            Some((lo.min(p), hi.max(p)))
-        })
+    coco::bounds(
+        obs.uv
+            .iter()
+            .zip(obs.conf)
+            .filter(|(_, c)| *c > 0.0)
+            .map(|(&p, _)| p),
+    )
 }
 
 /// Whether the seen boxes of two observations overlap by at least half of
 /// the smaller one (boxes at least 1 px a side).
 pub fn overlapping(a: &Observation, b: &Observation) -> bool {
-    let (Some((a0, a1)), Some((b0, b1))) = (seen_box(a), seen_box(b)) else {
+    let (Some(p), Some(q)) = (seen_box(a), seen_box(b)) else {
         return false;
     };
-    let area = |lo: DVec2, hi: DVec2| (hi - lo).max(DVec2::ONE).element_product();
-    let d = a1.min(b1) - a0.max(b0);
-    d.x > 0.0 && d.y > 0.0 && d.x * d.y >= 0.5 * area(a0, a1).min(area(b0, b1))
+    coco::boxes_overlap(p, q, 0.5)
 }
 
 /// One frame's stature estimate from the floor plane: the standing ankle's ray
