@@ -119,7 +119,49 @@ fn coco(p: &[DVec3], ix: &[usize; 16]) -> [DVec3; 17] {
     out
 }
 
+/// The `&'static` name of a rig this module reads, from its text.
+pub fn rig_name(name: &str) -> Option<&'static str> {
+    RIGS.iter().map(|r| r.name).find(|n| *n == name)
+}
+
+/// Hip to knee to ankle, both sides' mean.
+fn leg_length(f: &[DVec3; 17]) -> f64 {
+    let side = |h: usize| f[h].distance(f[h + 2]) + f[h + 2].distance(f[h + 4]);
+    (side(11) + side(12)) / 2.0
+}
+
 impl Motion {
+    /// The same motion by a person of `stature`: scaled as `from_bvh`
+    /// scales (by the legs to the tables' average adult, the lowest ankle
+    /// at ankle height).
+    pub fn scaled(&self, stature: f64) -> Motion {
+        let (old, new) = (
+            BodyDims::from_stature(self.stature),
+            BodyDims::from_stature(stature),
+        );
+        let s = (new.thigh + new.shank) / (old.thigh + old.shank);
+        let (lo, hi) = (DVec3::Y * old.ankle_height, DVec3::Y * new.ankle_height);
+        Motion {
+            stature,
+            frames: (self.frames.iter())
+                .map(|f| f.map(|p| (p - lo) * s + hi))
+                .collect(),
+            ..*self
+        }
+    }
+
+    /// Seconds `from..to` of the motion (at least one frame).
+    pub fn span(&self, from: f64, to: f64) -> Motion {
+        let n = self.frames.len();
+        let at = |t: f64| ((t * self.fps).round().max(0.0) as usize).min(n);
+        let a = at(from).min(n - 1);
+        let b = if to.is_finite() { at(to) } else { n }.max(a + 1);
+        Motion {
+            frames: self.frames[a..b].to_vec(),
+            ..*self
+        }
+    }
+
     /// The clip `bvh` at `fps`, from `skip_s` seconds in (the CMU Daz
     /// files start with a rest pose and a ramp: 0.05 s), scaled to
     /// `stature` metres.
@@ -172,11 +214,7 @@ impl Motion {
         // pose, a jump's flight too, gives the same), to an average adult's
         // of `stature`; the lowest ankle of the clip at its height.
         let dims = BodyDims::from_stature(stature);
-        let leg = |f: &[DVec3; 17]| {
-            let side = |h: usize| f[h].distance(f[h + 2]) + f[h + 2].distance(f[h + 4]);
-            (side(11) + side(12)) / 2.0
-        };
-        let mut legs: Vec<f64> = raw.iter().map(leg).collect();
+        let mut legs: Vec<f64> = raw.iter().map(leg_length).collect();
         legs.sort_by(f64::total_cmp);
         let scale = (dims.thigh + dims.shank) / legs[legs.len() / 2].max(1e-9);
         let floor = raw
@@ -198,13 +236,35 @@ impl Motion {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn walk() -> Motion {
+    /// The CMU walk of the fixture (tests/data/mocap/02_01.bvh).
+    pub(crate) fn cmu_bvh() -> Bvh {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/mocap/02_01.bvh");
-        let b = Bvh::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
-        Motion::from_bvh(&b, 30.0, 0.05, 1.8).unwrap()
+        Bvh::parse(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    /// The fixture's walk at 30 fps by a person of `stature`.
+    pub(crate) fn cmu_walk(stature: f64) -> Motion {
+        Motion::from_bvh(&cmu_bvh(), 30.0, 0.05, stature).unwrap()
+    }
+
+    fn walk() -> Motion {
+        cmu_walk(1.8)
+    }
+
+    #[test]
+    fn scaled_is_from_bvh_at_the_other_stature_and_span_cuts_seconds() {
+        let (a, b) = (cmu_walk(1.6), walk().scaled(1.6));
+        assert_eq!(b.stature, 1.6);
+        for (p, q) in a.frames.iter().zip(&b.frames) {
+            assert!(p.iter().zip(q).all(|(x, y)| x.distance(*y) < 1e-9));
+        }
+        let m = walk();
+        assert_eq!(m.span(1.0, 2.0).frames[..], m.frames[30..60]);
+        assert_eq!(m.span(2.0, f64::INFINITY).frames.len(), 85 - 60);
+        assert_eq!(m.span(9.0, 10.0).frames.len(), 1, "never empty");
     }
 
     #[test]
@@ -252,9 +312,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("no joint") && e.contains("cgspeed Daz"), "{e}");
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/mocap/02_01.bvh");
-        let b = Bvh::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
-        let e = Motion::from_bvh(&b, 30.0, 10.0, 1.7)
+        let e = Motion::from_bvh(&cmu_bvh(), 30.0, 10.0, 1.7)
             .unwrap_err()
             .to_string();
         assert!(e.contains("344 frames") && e.contains("10 s"), "{e}");

@@ -5,10 +5,12 @@
 //! gesture joint angles people move with). `scene` turns a scenario into
 //! ground truth and noisy detections; `eval` scores poses against the truth;
 //! `bvh` reads motion capture files, `mocap` turns a clip into COCO
-//! keypoints of a person of a given stature, and `performer` places one in
-//! a scene (for scenes of real motion).
+//! keypoints of a person of a given stature, `clips` holds the bundled
+//! clips (keypoint tracks, their classes, tuning and held-out parts), and
+//! `performer` places one in a scene (for scenes of real motion).
 
 pub mod bvh;
+pub mod clips;
 pub mod eval;
 pub mod mocap;
 pub mod performer;

@@ -79,13 +79,10 @@ mod tests {
     use super::*;
     use crate::body::BodyDims;
     use crate::camera::Camera;
-    use crate::sim::bvh::Bvh;
     use crate::sim::scene::heading;
 
     fn walker(yaw: f64) -> (Performer, Camera, Floor) {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/mocap/02_01.bvh");
-        let b = Bvh::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
-        let m = Motion::from_bvh(&b, 30.0, 0.05, 1.7).unwrap();
+        let m = crate::sim::mocap::tests::cmu_walk(1.7);
         let mut cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
         let floor = Floor::from_mounting(1.5, 10.0, 0.0);
         cam.floor = Some(floor);
