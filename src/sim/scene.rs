@@ -84,7 +84,8 @@ pub fn heading(dir: DVec2) -> f64 {
     f64::atan2(-dir.x, -dir.y)
 }
 
-fn wrap(x: f64) -> f64 {
+/// An angle in -pi..pi.
+pub fn wrap(x: f64) -> f64 {
     (x + PI).rem_euclid(TAU) - PI
 }
 
