@@ -1,12 +1,23 @@
-//! The accuracy benchmark: every scenario through the full method and the
-//! paper's two ablations (no skeleton personalisation, no initial
-//! localisation), one table row each. `cargo bench --bench accuracy`.
-//! MOCAPD_BENCH_EXTRA appends TOML to every config (for tuning runs);
+//! The accuracy benchmark. `cargo bench --bench accuracy [-- scripted|real]`.
+//!
+//! - scripted: every scripted scenario through the full method, the
+//!   paper's two ablations (no skeleton personalisation, no initial
+//!   localisation) and the paper's optimiser, one table row each;
+//! - real: the scenes of real motion capture, their tuning part (seeds 1..)
+//!   and their held-out part (other clips, cameras, stage; seeds 101..),
+//!   with and without detector noise, then the errors of each motion class
+//!   and each joint in both parts.
+//!
+//! MOCAPD_BENCH_EXTRA appends TOML to every config (for tuning runs: tune
+//! on the scripted scenes and the tuning part, never on the held-out one);
 //! MOCAPD_BENCH_SEEDS sets how many seeds each row averages (default 6:
 //! fewer let one person's depth-mirrored limb swing a row by several mm).
 
 use mocapd::bench::{quantile, run_scene, scene_config};
-use mocapd::sim::{generate, Report, Scenario};
+use mocapd::coco::{BODY_JOINTS, NAMES};
+use mocapd::sim::eval::MotionScore;
+use mocapd::sim::{generate, Part, Report, Scenario};
+use std::collections::BTreeMap;
 
 /// The paper's optimiser: plain gradient steps, fixed narrow kernel.
 macro_rules! paper_optimiser {
@@ -24,6 +35,188 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(6);
+    let only: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
+    let wants = |part: &str| only.is_empty() || only.iter().any(|o| o == part);
+    if wants("scripted") {
+        scripted(&extra, seeds);
+    }
+    if wants("real") {
+        real(&extra, seeds);
+    }
+}
+
+const HEADER: [&str; 12] = [
+    "count", "recall", "MPJPE", "PA-MPJ", "root m", "root%", "IDsw", "accel", "hgt m", "us/pers",
+    "prec", "",
+];
+
+/// The table head: the row's name columns, then the metrics.
+fn header(first: &str, second: &str) {
+    println!(
+        "{first:<11} {second:<19} {:>6} {:>6} {:>7} {:>7} {:>7} {:>6} {:>4} {:>6} {:>6} {:>7} {:>6}",
+        HEADER[0], HEADER[1], HEADER[2], HEADER[3], HEADER[4], HEADER[5], HEADER[6], HEADER[7],
+        HEADER[8], HEADER[9], HEADER[10],
+    );
+}
+
+/// One row: the means over `rows` (a scene's seeds) and the median time.
+fn row(first: &str, second: &str, rows: &[Report], times: &[f64]) {
+    let mean = |f: fn(&Report) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
+    println!(
+        "{first:<11} {second:<19} {:>6.3} {:>6.3} {:>7.1} {:>7.1} {:>7.3} {:>6.2} {:>4} {:>6.2} {:>6.3} {:>7.1} {:>6.3}",
+        mean(|r| r.count_accuracy),
+        mean(|r| r.recall),
+        mean(|r| r.mpjpe_mm),
+        mean(|r| r.pa_mpjpe_mm),
+        mean(|r| r.root_err_m),
+        mean(|r| r.root_err_pct),
+        rows.iter().map(|r| r.id_switches).sum::<u32>(),
+        mean(|r| r.accel_err),
+        mean(|r| r.height_err_m),
+        quantile(times, 0.5) / 1e3,
+        mean(|r| r.precision),
+    );
+}
+
+/// Runs `scenario` over `seeds` under `toml`: the reports and the
+/// per-person step times.
+fn runs(
+    scenario: Scenario,
+    seeds: impl Iterator<Item = u64>,
+    noise: f64,
+    toml: &str,
+) -> (Vec<Report>, Vec<f64>) {
+    let mut rows: Vec<Report> = Vec::new();
+    let mut times = Vec::new();
+    for seed in seeds {
+        let scene = generate(scenario, seed, noise);
+        let cfg = scene_config(&scene, toml);
+        let run = run_scene(&cfg, &scene);
+        times.extend(run.ns_per_person);
+        rows.push(run.report);
+    }
+    (rows, times)
+}
+
+/// The scenes of real motion, both parts: a row a scene and noise level,
+/// then per motion class and per joint, pooled over scenes and seeds.
+fn real(extra: &str, seeds: u64) {
+    println!(
+        "\nReal motion (CMU clips); tuning part seeds 1..={seeds}, held-out part seeds 101..={}",
+        100 + seeds
+    );
+    header("scene", "detections");
+    // (part, motion) -> (persons in view, matched, sums of matched-weighted metrics)
+    let mut pooled: BTreeMap<(Part, String), Pool> = BTreeMap::new();
+    for scenario in Scenario::REAL {
+        let part = scenario.part().expect("a real scene has a part");
+        let first = if part == Part::Tune { 1 } else { 101 };
+        for (label, noise) in [("noisy (default)", 1.0), ("exact keypoints", 0.0)] {
+            let (rows, times) = runs(scenario, first..first + seeds, noise, extra);
+            row(scenario.name(), label, &rows, &times);
+            if noise == 0.0 {
+                continue;
+            }
+            for m in rows.iter().flat_map(|r| r.per_motion.iter()) {
+                let key = (part, m.motion.clone());
+                pooled.entry(key).or_default().add(m);
+            }
+        }
+    }
+    println!("\nPer motion class (noisy detections, pooled over scenes and seeds)");
+    println!(
+        "{:<11} {:<9} {:>7} {:>6} {:>7} {:>7} {:>7} {:>6} {:>6}",
+        "motion", "part", "persons", "recall", "MPJPE", "PA-MPJ", "root m", "root%", "hgt m"
+    );
+    let mut joints: BTreeMap<Part, Pool> = BTreeMap::new();
+    for ((part, motion), p) in &pooled {
+        let s = p.means();
+        println!(
+            "{motion:<11} {:<9} {:>7} {:>6.3} {:>7.1} {:>7.1} {:>7.3} {:>6.2} {:>6.3}",
+            part.name(),
+            p.persons,
+            p.matched as f64 / p.persons as f64,
+            s[0],
+            s[1],
+            s[2],
+            s[3],
+            s[4],
+        );
+        joints.entry(*part).or_default().merge(p);
+    }
+    println!("\nPer joint, root-aligned mm (noisy detections, all motions)");
+    let names: Vec<String> = BODY_JOINTS.iter().map(|&k| short(NAMES[k])).collect();
+    println!(
+        "{:<9} {}",
+        "part",
+        names.iter().map(|n| format!("{n:>7}")).collect::<String>()
+    );
+    for (part, p) in &joints {
+        let v: String = (p.joints.iter())
+            .map(|s| format!("{:>7.0}", s / p.matched as f64))
+            .collect();
+        println!("{:<9} {v}", part.name());
+    }
+}
+
+/// Motion scores pooled over runs: persons, matched pairs, and the sums of
+/// the mean errors weighted by matched pairs (MPJPE, PA-MPJPE, root m,
+/// root %, height m; and each joint's).
+#[derive(Default)]
+struct Pool {
+    persons: usize,
+    matched: usize,
+    sums: [f64; 5],
+    joints: [f64; 12],
+}
+
+impl Pool {
+    fn add(&mut self, m: &MotionScore) {
+        let w = m.matched as f64;
+        self.persons += m.truth_persons;
+        self.matched += m.matched;
+        let v = [
+            m.mpjpe_mm,
+            m.pa_mpjpe_mm,
+            m.root_err_m,
+            m.root_err_pct,
+            m.height_err_m,
+        ];
+        // A motion with no match has NaN means and adds nothing.
+        if m.matched > 0 {
+            self.sums.iter_mut().zip(v).for_each(|(s, x)| *s += w * x);
+            let j = self.joints.iter_mut().zip(m.joint_err_mm);
+            j.for_each(|(s, x)| *s += w * x);
+        }
+    }
+
+    fn merge(&mut self, o: &Pool) {
+        self.persons += o.persons;
+        self.matched += o.matched;
+        self.sums.iter_mut().zip(o.sums).for_each(|(s, x)| *s += x);
+        self.joints
+            .iter_mut()
+            .zip(o.joints)
+            .for_each(|(s, x)| *s += x);
+    }
+
+    fn means(&self) -> [f64; 5] {
+        self.sums.map(|s| s / self.matched as f64)
+    }
+}
+
+/// "left_shoulder" as "l_shou".
+fn short(name: &str) -> String {
+    let (side, joint) = name.split_once('_').unwrap_or(("", name));
+    format!("{}_{}", &side[..1], &joint[..joint.len().min(4)])
+}
+
+/// The scripted scenes through the full method, the ablations and the
+/// paper's optimiser.
+fn scripted(extra: &str, seeds: u64) {
     let variants = [
         ("full method", ""),
         (
@@ -37,48 +230,11 @@ fn main() {
             concat!("[tracking]\nlocalize_init = false\n", paper_optimiser!()),
         ),
     ];
-    println!(
-        "{:<10} {:<19} {:>6} {:>6} {:>7} {:>7} {:>7} {:>6} {:>4} {:>6} {:>6} {:>7}",
-        "scenario",
-        "variant",
-        "count",
-        "recall",
-        "MPJPE",
-        "PA-MPJ",
-        "root m",
-        "root%",
-        "IDsw",
-        "accel",
-        "hgt m",
-        "us/pers"
-    );
+    header("scenario", "variant");
     for scenario in Scenario::ALL {
         for (name, variant) in variants {
-            let mut rows: Vec<Report> = Vec::new();
-            let mut times = Vec::new();
-            for seed in 1..=seeds {
-                let scene = generate(scenario, seed, 1.0);
-                let cfg = scene_config(&scene, &merge(variant, &extra));
-                let run = run_scene(&cfg, &scene);
-                times.extend(run.ns_per_person);
-                rows.push(run.report);
-            }
-            let mean = |f: fn(&Report) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
-            println!(
-                "{:<10} {:<19} {:>6.3} {:>6.3} {:>7.1} {:>7.1} {:>7.3} {:>6.2} {:>4} {:>6.2} {:>6.3} {:>7.1}",
-                scenario.name(),
-                name,
-                mean(|r| r.count_accuracy),
-                mean(|r| r.recall),
-                mean(|r| r.mpjpe_mm),
-                mean(|r| r.pa_mpjpe_mm),
-                mean(|r| r.root_err_m),
-                mean(|r| r.root_err_pct),
-                rows.iter().map(|r| r.id_switches).sum::<u32>(),
-                mean(|r| r.accel_err),
-                mean(|r| r.height_err_m),
-                quantile(&times, 0.5) / 1e3,
-            );
+            let (rows, times) = runs(scenario, 1..=seeds, 1.0, &merge(variant, extra));
+            row(scenario.name(), name, &rows, &times);
         }
     }
 }

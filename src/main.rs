@@ -87,7 +87,8 @@ enum Command {
     },
     /// Writes a synthetic benchmark scene: detections, ground truth, camera config.
     Sim {
-        /// walk, distorted, crossing, or crowd1..crowd6 (N people in view at once).
+        /// walk, distorted, crossing, crowd1..crowd6 (N people in view at once),
+        /// or real motion: street, kiosk, street-held, kiosk-held.
         #[arg(long, default_value = "walk")]
         scenario: String,
         #[arg(long, default_value_t = 1)]
@@ -285,7 +286,8 @@ fn sim(
 ) -> Result<(), Error> {
     let scenario: mocapd::sim::Scenario = scenario.parse().map_err(|_| {
         Error::Usage(format!(
-            "--scenario {scenario}: use walk, distorted, crossing or crowd1..crowd6"
+            "--scenario {scenario}: use walk, distorted, crossing, crowd1..crowd6, \
+             street, kiosk, street-held or kiosk-held"
         ))
     })?;
     if !(noise.is_finite() && (0.0..=10.0).contains(&noise)) {

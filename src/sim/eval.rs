@@ -50,6 +50,73 @@ pub struct Report {
     /// Mean joint acceleration error, m/s^2.
     pub accel_err: f64,
     pub height_err_m: f64,
+    /// The pose errors of each kind of motion in the scene (truth
+    /// persons' `motion`), by name.
+    pub per_motion: Vec<MotionScore>,
+}
+
+/// The pose errors of the persons doing one kind of motion.
+#[derive(Clone, Debug, Serialize)]
+pub struct MotionScore {
+    pub motion: String,
+    pub truth_persons: usize,
+    pub matched: usize,
+    pub recall: f64,
+    pub mpjpe_mm: f64,
+    pub pa_mpjpe_mm: f64,
+    pub root_err_m: f64,
+    pub root_err_pct: f64,
+    pub height_err_m: f64,
+    pub joint_err_mm: [f64; J],
+}
+
+/// Error sums over matched pairs, and the persons they are of.
+#[derive(Default)]
+struct Sums {
+    truth: usize,
+    matched: usize,
+    mpjpe: f64,
+    pa: f64,
+    root: f64,
+    root_pct: f64,
+    height: f64,
+    joints: [f64; J],
+}
+
+impl Sums {
+    fn add(&mut self, t: &TruthPerson, p: &PosePerson) {
+        // Matched pairs have well-formed joints (the cost was finite).
+        let tj = joints(&t.keypoints3d).unwrap();
+        let pj = joints(&p.keypoints3d).unwrap();
+        let (rt, rp) = (mid_hip(&t.keypoints3d), mid_hip(&p.keypoints3d));
+        let (ta, pa) = (tj.map(|v| v - rt), pj.map(|v| v - rp));
+        self.matched += 1;
+        self.mpjpe += mean_dist(&ta, &pa) * 1000.0;
+        for j in 0..J {
+            self.joints[j] += ta[j].distance(pa[j]) * 1000.0;
+        }
+        self.pa += procrustes_error(&pj, &tj) * 1000.0;
+        let root_err = v3(&p.root).distance(v3(&t.root));
+        self.root += root_err;
+        self.root_pct += root_err / t.root[2] * 100.0;
+        self.height += (p.height_m - t.height_m).abs();
+    }
+
+    fn score(&self, motion: &str) -> MotionScore {
+        let m = self.matched;
+        MotionScore {
+            motion: motion.to_string(),
+            truth_persons: self.truth,
+            matched: m,
+            recall: mean(m as f64, self.truth),
+            mpjpe_mm: mean(self.mpjpe, m),
+            pa_mpjpe_mm: mean(self.pa, m),
+            root_err_m: mean(self.root, m),
+            root_err_pct: mean(self.root_pct, m),
+            height_err_m: mean(self.height, m),
+            joint_err_mm: self.joints.map(|v| mean(v, m)),
+        }
+    }
 }
 
 fn v3(a: &[f64; 3]) -> DVec3 {
@@ -141,8 +208,8 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
     let mut matches: Vec<Vec<(usize, usize)>> = Vec::with_capacity(n);
     let (mut count_ok, mut count_abs) = (0usize, 0usize);
     let (mut n_truth, mut n_pred) = (0usize, 0usize);
-    let mut sums = [0.0; 5]; // mpjpe, pa-mpjpe, root, root %, height
-    let mut joint_sums = [0.0; J];
+    let mut all = Sums::default();
+    let mut by_motion: std::collections::BTreeMap<&str, Sums> = Default::default();
     for (tf, pf) in truth.iter().zip(poses).take(n) {
         let live: Vec<usize> = (0..tf.persons.len())
             .filter(|&j| tf.persons[j].in_view)
@@ -152,6 +219,9 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         count_abs += preds.len().abs_diff(live.len());
         n_truth += live.len();
         n_pred += preds.len();
+        for &ti in &live {
+            by_motion.entry(&tf.persons[ti].motion).or_default().truth += 1;
+        }
         if live.len().max(preds.len()) > assigner.capacity() {
             assigner = Assigner::new(live.len().max(preds.len()));
         }
@@ -165,20 +235,11 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
             .collect();
         for &(ti, pi) in &m {
             let (t, p) = (&tf.persons[ti], &preds[pi]);
-            // Matched pairs have well-formed joints (the cost was finite).
-            let tj = joints(&t.keypoints3d).unwrap();
-            let pj = joints(&p.keypoints3d).unwrap();
-            let (rt, rp) = (mid_hip(&t.keypoints3d), mid_hip(&p.keypoints3d));
-            let (ta, pa) = (tj.map(|v| v - rt), pj.map(|v| v - rp));
-            sums[0] += mean_dist(&ta, &pa) * 1000.0;
-            for j in 0..J {
-                joint_sums[j] += ta[j].distance(pa[j]) * 1000.0;
-            }
-            sums[1] += procrustes_error(&pj, &tj) * 1000.0;
-            let root_err = v3(&p.root).distance(v3(&t.root));
-            sums[2] += root_err;
-            sums[3] += root_err / t.root[2] * 100.0;
-            sums[4] += (p.height_m - t.height_m).abs();
+            all.add(t, p);
+            by_motion
+                .get_mut(t.motion.as_str())
+                .expect("counted")
+                .add(t, p);
         }
         matches.push(m);
     }
@@ -223,6 +284,7 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         }
     }
 
+    let overall = all.score("");
     Report {
         frames: n,
         truth_frames: truth.len(),
@@ -234,14 +296,15 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         matched,
         recall: mean(matched as f64, n_truth),
         precision: mean(matched as f64, n_pred),
-        mpjpe_mm: mean(sums[0], matched),
-        joint_err_mm: joint_sums.map(|v| mean(v, matched)),
-        pa_mpjpe_mm: mean(sums[1], matched),
-        root_err_m: mean(sums[2], matched),
-        root_err_pct: mean(sums[3], matched),
+        mpjpe_mm: overall.mpjpe_mm,
+        joint_err_mm: overall.joint_err_mm,
+        pa_mpjpe_mm: overall.pa_mpjpe_mm,
+        root_err_m: overall.root_err_m,
+        root_err_pct: overall.root_err_pct,
         id_switches,
         accel_err: mean(accel_sum, accel_n),
-        height_err_m: mean(sums[4], matched),
+        height_err_m: overall.height_err_m,
+        per_motion: (by_motion.iter()).map(|(k, v)| v.score(k)).collect(),
     }
 }
 
@@ -270,7 +333,19 @@ impl fmt::Display for Report {
         writeln!(f, "{:w$}{e} m ({pct} % of depth)", "root error")?;
         writeln!(f, "{:w$}{}", "ID switches", self.id_switches)?;
         writeln!(f, "{:w$}{} m/s^2", "accel error", v(self.accel_err, 2))?;
-        writeln!(f, "{:w$}{} m", "height error", v(self.height_err_m, 3))
+        writeln!(f, "{:w$}{} m", "height error", v(self.height_err_m, 3))?;
+        if self.per_motion.len() > 1 {
+            for s in &self.per_motion {
+                let (mp, root) = (v(s.mpjpe_mm, 1), v(s.root_err_pct, 2));
+                let (n, r) = (s.truth_persons, v(s.recall, 3));
+                let name = format!("  {}", s.motion);
+                writeln!(
+                    f,
+                    "{name:w$}MPJPE {mp} mm, root {root} % of depth, recall {r} of {n}"
+                )?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -299,6 +374,7 @@ mod tests {
                 root,
                 keypoints3d,
                 in_view,
+                motion: ["walk", "dance"][id as usize - 1].into(),
             }
         };
         let frame = |f: u64| {
@@ -441,6 +517,34 @@ mod tests {
             true
         });
         assert_eq!((r.matched, r.predictions, r.truth_persons), (19, 20, 20));
+    }
+
+    #[test]
+    fn each_motion_is_scored_apart() {
+        // Person 1 walks, person 2 dances; the dancer's wrist is 10 mm off,
+        // and the dancer is missed in the first 5 frames.
+        let r = score(&truth(), |i, p| {
+            if p.id == 2 {
+                p.keypoints3d[coco::LEFT_WRIST][1] += 0.010;
+            }
+            p.id == 1 || i >= 5
+        });
+        let names: Vec<&str> = r.per_motion.iter().map(|m| m.motion.as_str()).collect();
+        assert_eq!(names, ["dance", "walk"]);
+        let (dance, walk) = (&r.per_motion[0], &r.per_motion[1]);
+        assert_eq!((walk.truth_persons, walk.matched), (10, 10));
+        assert_eq!((dance.truth_persons, dance.matched), (10, 5));
+        assert!(near(dance.recall, 0.5) && near(walk.recall, 1.0));
+        assert!(
+            walk.mpjpe_mm < 1e-9 && near(dance.mpjpe_mm, 10.0 / 12.0),
+            "{r}"
+        );
+        assert!(near(r.mpjpe_mm, 5.0 * (10.0 / 12.0) / 15.0));
+        let text = r.to_string();
+        assert!(
+            text.contains("  dance") && text.contains("recall 0.500 of 10"),
+            "{text}"
+        );
     }
 
     #[test]

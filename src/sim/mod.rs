@@ -17,10 +17,11 @@ pub mod performer;
 pub mod scene;
 mod scripts;
 
+pub use clips::Part;
 pub use eval::{evaluate, Report};
 pub use scene::{generate, Scene, TruthFrame, TruthPerson};
 pub(crate) use scripts::angles;
-pub use scripts::Script;
+pub use scripts::{Act, Script};
 
 /// Frame rate of every scenario.
 pub const FPS: f64 = 30.0;
@@ -37,11 +38,26 @@ pub enum Scenario {
     /// walking back and forth or standing and gesturing, never crossing: the
     /// fitting speed benchmark's load. Not in [`Scenario::ALL`].
     Crowd(u8),
+    /// 12 s of real motion (CMU clips), the walk camera: a walker, a runner,
+    /// a jumper, a basketball player at 4 to 10 m. Held out: other clips, a
+    /// lower and wider camera, the stage mirrored.
+    Street(Part),
+    /// 12 s of real motion before a wide-angle kiosk camera at 2.5 to 4.5
+    /// m: striking, dancing behind the striker, bending and lifting. Held
+    /// out as `Street`'s.
+    Kiosk(Part),
 }
 
 impl Scenario {
     /// The accuracy benchmark's scenarios.
     pub const ALL: [Scenario; 3] = [Scenario::Walk, Scenario::Distorted, Scenario::Crossing];
+    /// The scenes of real motion, tuning part first.
+    pub const REAL: [Scenario; 4] = [
+        Scenario::Street(Part::Tune),
+        Scenario::Kiosk(Part::Tune),
+        Scenario::Street(Part::Held),
+        Scenario::Kiosk(Part::Held),
+    ];
     /// The largest crowd.
     pub const MAX_CROWD: u8 = 6;
     /// `Crowd(1)` to `Crowd(MAX_CROWD)`.
@@ -61,6 +77,18 @@ impl Scenario {
             Scenario::Distorted => "distorted",
             Scenario::Crossing => "crossing",
             Scenario::Crowd(n) => CROWD_NAMES[crowd_size(n) - 1],
+            Scenario::Street(Part::Tune) => "street",
+            Scenario::Street(Part::Held) => "street-held",
+            Scenario::Kiosk(Part::Tune) => "kiosk",
+            Scenario::Kiosk(Part::Held) => "kiosk-held",
+        }
+    }
+
+    /// The benchmark part of a scene of real motion.
+    pub fn part(self) -> Option<Part> {
+        match self {
+            Scenario::Street(p) | Scenario::Kiosk(p) => Some(p),
+            _ => None,
         }
     }
 
@@ -69,6 +97,7 @@ impl Scenario {
         match self {
             Scenario::Walk | Scenario::Distorted => 20.0,
             Scenario::Crossing | Scenario::Crowd(_) => 10.0,
+            Scenario::Street(_) | Scenario::Kiosk(_) => 12.0,
         }
     }
 
@@ -78,25 +107,65 @@ impl Scenario {
             Scenario::Distorted => &scripts::DISTORTED,
             Scenario::Crossing => &scripts::CROSSING,
             Scenario::Crowd(n) => &scripts::CROWD[..crowd_size(n)],
+            Scenario::Street(_) | Scenario::Kiosk(_) => &[],
         }
+    }
+
+    /// The performers of real motion; a held-out scene's stage is the
+    /// tuning one mirrored left to right.
+    pub fn acts(self) -> Vec<Act> {
+        let (acts, part): (&[Act], _) = match self {
+            Scenario::Street(p) => (&scripts::STREET, p),
+            Scenario::Kiosk(p) => (&scripts::KIOSK, p),
+            _ => return Vec::new(),
+        };
+        let mirror = |a: &Act| match part {
+            Part::Tune => *a,
+            Part::Held => Act {
+                spot: (-a.spot.0, a.spot.1),
+                yaw_deg: -a.yaw_deg,
+                ..*a
+            },
+        };
+        acts.iter().map(mirror).collect()
     }
 
     /// A complete `[camera]` table: 640x480 mounted 1.6 m high looking 10 deg
     /// down. `Distorted` is a ~110 deg wide-angle lens with OpenCV radial and
     /// tangential distortion (k3 = 0 keeps the radial map monotonic across the
     /// whole image; a negative k3 would fold back before the raw corners).
+    /// `Street` uses the walk camera, `Kiosk` a 93 degree lens 1.8 m high
+    /// pitched 15 degrees; their held-out cameras differ: the street's
+    /// lower, level and wider (f = 500), the kiosk's with stronger and
+    /// decentred distortion, lower and less pitched.
     pub fn camera_toml(self) -> String {
-        let lens = match self {
-            Scenario::Walk | Scenario::Crossing | Scenario::Crowd(_) => {
-                "fx = 600.0\nfy = 600.0\n".to_string()
+        let opencv = |f: f64, k: &str| {
+            format!(
+                "fx = {f:.1}\nfy = {f:.1}\ndistortion = {{ model = \"opencv\", coeffs = [{k}] }}\n"
+            )
+        };
+        let (lens, mount) = match self {
+            Scenario::Walk
+            | Scenario::Crossing
+            | Scenario::Crowd(_)
+            | Scenario::Street(Part::Tune) => ("fx = 600.0\nfy = 600.0\n".to_string(), (1.6, 10.0)),
+            Scenario::Distorted => (
+                opencv(270.0, "-0.28, 0.08, 0.0005, -0.0003, 0.0"),
+                (1.6, 10.0),
+            ),
+            Scenario::Street(Part::Held) => ("fx = 500.0\nfy = 500.0\n".to_string(), (1.3, 5.0)),
+            Scenario::Kiosk(Part::Tune) => {
+                (opencv(300.0, "-0.25, 0.06, 0.0, 0.0, 0.0"), (1.8, 15.0))
             }
-            Scenario::Distorted => "fx = 270.0\nfy = 270.0\ndistortion = { model = \"opencv\", \
-                 coeffs = [-0.28, 0.08, 0.0005, -0.0003, 0.0] }\n"
-                .to_string(),
+            Scenario::Kiosk(Part::Held) => (
+                opencv(330.0, "-0.32, 0.1, 0.0008, -0.0005, 0.0"),
+                (1.6, 10.0),
+            ),
         };
         format!(
             "[camera]\nwidth = 640\nheight = 480\n{lens}cx = 320.0\ncy = 240.0\n\
-             height_m = 1.6\npitch_deg = 10.0\n"
+             height_m = {:?}\npitch_deg = {:?}\n",
+            mount.0, mount.1
         )
     }
 }
@@ -115,7 +184,11 @@ impl std::fmt::Display for Scenario {
 impl std::str::FromStr for Scenario {
     type Err = String;
     fn from_str(s: &str) -> Result<Scenario, String> {
-        let all = || Scenario::ALL.into_iter().chain(Scenario::CROWDS);
+        let all = || {
+            (Scenario::ALL.into_iter())
+                .chain(Scenario::CROWDS)
+                .chain(Scenario::REAL)
+        };
         all()
             .find(|c| c.name().eq_ignore_ascii_case(s.trim()))
             .ok_or_else(|| {
@@ -136,7 +209,10 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_cameras_parse() {
-        for s in Scenario::ALL.into_iter().chain(Scenario::CROWDS) {
+        for s in (Scenario::ALL.into_iter())
+            .chain(Scenario::CROWDS)
+            .chain(Scenario::REAL)
+        {
             assert_eq!(s.name().parse::<Scenario>(), Ok(s));
             let cfg = crate::config::Config::from_toml(&s.camera_toml(), s.name()).unwrap();
             assert_eq!((cfg.camera.width, cfg.camera.height), (640, 480));
@@ -237,6 +313,53 @@ mod tests {
             let depths = scene.truth.iter().flat_map(|t| t.persons.iter());
             assert!(depths.map(|p| p.root[2]).all(|z| (3.0..9.2).contains(&z)));
         }
+    }
+
+    #[test]
+    fn real_motion_scenes_keep_their_performers_on_stage() {
+        use std::collections::BTreeSet;
+        for sc in Scenario::REAL {
+            let scene = generate(sc, 2, 1.0);
+            let want: BTreeSet<&str> = match sc {
+                Scenario::Street(_) => ["walk", "run", "jump", "basketball"].into(),
+                _ => ["strike", "dance", "bend"].into(),
+            };
+            let persons = || scene.truth.iter().flat_map(|t| t.persons.iter());
+            let got: BTreeSet<&str> = persons().map(|p| p.motion.as_str()).collect();
+            assert_eq!(got, want, "{sc}");
+            let cam = scene.camera();
+            let floor = cam.floor.unwrap();
+            for id in 1..=want.len() as u32 {
+                let me: Vec<&TruthPerson> = persons().filter(|p| p.gt_id == id).collect();
+                let seen = me.iter().filter(|p| p.in_view).count();
+                assert!(
+                    seen * 2 > me.len(),
+                    "{sc}: person {id} in view {seen} of {}",
+                    me.len()
+                );
+                // On the floor: the lower ankle near ankle height but in
+                // flight (a jumper's quarter of the time) or on tiptoe.
+                let low = |p: &&TruthPerson| {
+                    let h = |k: usize| floor.height_of(DVec3::from_array(p.keypoints3d[k]));
+                    h(15).min(h(16))
+                };
+                let grounded = me.iter().filter(|p| (low(p) - 0.08).abs() < 0.08).count();
+                assert!(grounded * 10 > me.len() * 6, "{sc}: person {id} afloat");
+                assert!(me.iter().all(|p| low(p) > 0.05), "{sc}: person {id} sinks");
+                let depth = me.iter().map(|p| p.root[2]);
+                assert!(depth.clone().all(|z| z > 1.5 && z < 13.0), "{sc}");
+            }
+        }
+        // The held-out scene is another: other clips, camera and stage.
+        let (a, b) = (
+            generate(Scenario::Street(Part::Tune), 2, 1.0),
+            generate(Scenario::Street(Part::Held), 2, 1.0),
+        );
+        assert_ne!(a.camera_toml, b.camera_toml);
+        let x = |s: &Scene| s.truth[0].persons[0].root[0];
+        assert!(x(&a) < 0.0 && x(&b) > 0.0, "mirrored: {} {}", x(&a), x(&b));
+        let again = generate(Scenario::Street(Part::Tune), 2, 1.0);
+        assert_eq!(again.detections, a.detections);
     }
 
     #[test]

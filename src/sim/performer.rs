@@ -252,7 +252,15 @@ impl Performer {
                 let (hb, yb, lb) = decompose(&self.segs[j].base(kb));
                 let turn = DMat3::from_rotation_y(ya + w * wrap(yb - ya));
                 let hip = ha.lerp(hb, w);
-                blend(&la, &lb, w).map(|p| hip + turn * p)
+                let mut out = blend(&la, &lb, w).map(|p| hip + turn * p);
+                // Feet as high as the two clips' are, blended: kept
+                // lengths would otherwise push a straightening leg's foot
+                // into the floor (y is down).
+                let low = |f: &Sites| f[coco::LEFT_ANKLE].y.max(f[coco::RIGHT_ANKLE].y);
+                let (a, b) = (self.segs[i].base(ka), self.segs[j].base(kb));
+                let drop = low(&a) * (1.0 - w) + low(&b) * w - low(&out);
+                out.iter_mut().for_each(|p| p.y += drop);
+                out
             }
         };
         let base = Skeleton::base_for_up(floor.up);

@@ -8,8 +8,10 @@
 //! from the seed alone, so the truth of a scenario does not depend on the
 //! noise level; the detector has its own stream.
 
+use super::clips::{self, Class, Part};
+use super::performer::{Performer, Steer};
 pub use super::Scenario;
-use super::{angles, Script, FPS};
+use super::{angles, Act, Script, FPS};
 use crate::body::skeleton::{dof, Pose, Skeleton, NUM_DOFS};
 use crate::body::BodyDims;
 use crate::camera::{Camera, Floor};
@@ -46,6 +48,14 @@ pub struct TruthPerson {
     pub keypoints3d: Vec<[f64; 3]>,
     /// Root inside the image and at least 8 keypoints inside the image.
     pub in_view: bool,
+    /// What the person does: "scripted" (our own gait and gestures) or a
+    /// motion class of the real clips ("walk", "run", "dance", ...).
+    #[serde(default = "scripted")]
+    pub motion: String,
+}
+
+fn scripted() -> String {
+    "scripted".into()
 }
 
 /// Every person present in the scene at one instant (in view or not).
@@ -183,6 +193,70 @@ impl Actor {
         let gesture = if self.script.gestures { 1.0 } else { 0.0 };
         let q = angles(self.phase, self.amp, gesture, t, self.yaw);
         Some(place(&self.skel, floor, pos, &q))
+    }
+}
+
+/// The longest piece of a clip a performer plays before steering again, s.
+const PIECE_S: f64 = 2.5;
+
+/// Someone in a scene: scripted, or performing real motion.
+enum Person {
+    Scripted(Box<Actor>),
+    Performing {
+        performer: Performer,
+        stature: f64,
+        class: Class,
+    },
+}
+
+impl Person {
+    /// A performer of `act` in a scene of `duration` s, their clips drawn
+    /// from `part` (and their stature, first clip and heading) by `rng`.
+    fn performing(act: &Act, part: Part, duration: f64, rng: &mut SmallRng) -> Person {
+        let stature = rng.random_range(1.55..1.95);
+        let pool = clips::of(act.class, part);
+        let yaw = (act.yaw_deg + rng.random_range(-30.0..30.0)).to_radians();
+        let steer = Steer {
+            spot: DVec2::new(act.spot.0, act.spot.1),
+            radius: act.radius,
+            max_turn: act.max_turn,
+        };
+        // Pieces of at most PIECE_S from a random point of a random clip:
+        // the steering acts between pieces, so a dancer's leaps do not
+        // carry them out of the scene, and two seeds differ even on a
+        // one-clip pool.
+        let next = || {
+            let m = pool[rng.random_range(0..pool.len())].motion(stature);
+            let s = m.frames.len() as f64 / m.fps;
+            let from = rng.random_range(0.0..=(s - PIECE_S).max(0.0));
+            m.span(from, from + PIECE_S)
+        };
+        Person::Performing {
+            performer: Performer::chain(next, yaw, steer, act.start, duration),
+            stature,
+            class: act.class,
+        }
+    }
+
+    fn stature(&self) -> f64 {
+        match self {
+            Person::Scripted(a) => a.skel.dims.stature,
+            Person::Performing { stature, .. } => *stature,
+        }
+    }
+
+    fn motion(&self) -> &'static str {
+        match self {
+            Person::Scripted(_) => "scripted",
+            Person::Performing { class, .. } => class.name(),
+        }
+    }
+
+    fn step(&mut self, t: f64, floor: &Floor) -> Option<[DVec3; K]> {
+        match self {
+            Person::Scripted(a) => a.step(t, floor),
+            Person::Performing { performer, .. } => performer.sites(floor, t),
+        }
     }
 }
 
@@ -330,9 +404,15 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
     let floor = cam.floor.expect("scenario cameras have a floor");
     let mut body_rng = SmallRng::seed_from_u64(seed);
     let mut rng = SmallRng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
-    let mut actors: Vec<Actor> = (scenario.scripts().iter())
-        .map(|s| Actor::new(*s, &floor, &mut body_rng))
+    let mut people: Vec<Person> = (scenario.scripts().iter())
+        .map(|s| Person::Scripted(Box::new(Actor::new(*s, &floor, &mut body_rng))))
         .collect();
+    if let Some(part) = scenario.part() {
+        for act in scenario.acts() {
+            let p = Person::performing(&act, part, scenario.duration(), &mut body_rng);
+            people.push(p);
+        }
+    }
     let template = ghost_template();
     let image = ImageSize {
         width: cam.width,
@@ -343,18 +423,19 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
     for frame in 0..n {
         let t = frame as f64 / FPS;
         let (mut persons, mut seen) = (Vec::new(), Vec::new());
-        for (i, actor) in actors.iter_mut().enumerate() {
-            let Some(sites) = actor.step(t, &floor) else {
+        for (i, person) in people.iter_mut().enumerate() {
+            let Some(sites) = person.step(t, &floor) else {
                 continue;
             };
             let root = coco::mid_hip(&sites);
             let s = Seen::new(&cam, &sites, root);
             persons.push(TruthPerson {
                 gt_id: i as u32 + 1,
-                height_m: actor.skel.dims.stature,
+                height_m: person.stature(),
                 root: root.to_array(),
                 keypoints3d: sites.iter().map(|p| p.to_array()).collect(),
                 in_view: s.in_view,
+                motion: person.motion().into(),
             });
             seen.push(s);
         }

@@ -1,5 +1,6 @@
 //! Choreography of the scenarios: one [`Script`] of floor keyframes per
-//! person, and the gait and gesture joint angles people move with.
+//! scripted person, and the gait and gesture joint angles they move with;
+//! one [`Act`] per performer of real motion.
 //!
 //! Floor coordinates `(a, b)` are metres: `a` lateral (positive to the
 //! camera's right), `b` forward along the floor from the point below the
@@ -7,6 +8,7 @@
 //! the image (no two people ever swap left/right order while both are in
 //! view), so every ID switch a tracker makes there is its own fault.
 
+use super::clips::Class;
 use crate::body::skeleton::{clamp_to_limits, dof, NUM_DOFS};
 use std::f64::consts::{PI, TAU};
 
@@ -153,6 +155,54 @@ pub(super) const CROWD: [Script; 6] = [
         ],
         false,
     ),
+];
+
+/// One performer of a scene of real motion: clips of `class` chained as
+/// one person (`performer::Performer::chain`) from `start` to the scene's
+/// end, first at floor point `spot`, facing `yaw_deg` (0 faces the camera)
+/// give or take 30 degrees, steered back to the spot by up to `max_turn`
+/// radians a clip once more than `radius` metres away.
+#[derive(Clone, Copy, Debug)]
+pub struct Act {
+    pub class: Class,
+    pub spot: (f64, f64),
+    pub radius: f64,
+    pub max_turn: f64,
+    pub yaw_deg: f64,
+    pub start: f64,
+}
+
+const fn act(class: Class, spot: (f64, f64), radius: f64, max_turn: f64, yaw_deg: f64) -> Act {
+    Act {
+        class,
+        spot,
+        radius,
+        max_turn,
+        yaw_deg,
+        start: 0.0,
+    }
+}
+
+/// A street or a plaza, the walk camera: a walker and a runner going round
+/// their spots (the runner at 8 m, often leaving the view and coming back),
+/// a jumper and a basketball player near theirs.
+pub(super) const STREET: [Act; 4] = [
+    act(Class::Walk, (-1.5, 5.5), 1.5, 2.5, 90.0),
+    act(Class::Run, (0.8, 8.0), 2.0, 2.5, -90.0),
+    act(Class::Jump, (1.1, 5.0), 0.5, 1.5, 0.0),
+    act(Class::Basketball, (-0.3, 6.8), 1.0, 2.0, 45.0),
+];
+
+/// In front of a kiosk's wide-angle camera, 2.5 to 4.5 m away: a person
+/// striking close in front, a dancer behind them (often hidden), one
+/// bending and lifting to the side, who steps in after 2 s.
+pub(super) const KIOSK: [Act; 3] = [
+    act(Class::Strike, (0.0, 2.6), 0.4, 1.0, 0.0),
+    act(Class::Dance, (0.4, 4.2), 0.5, 3.0, 0.0),
+    Act {
+        start: 2.0,
+        ..act(Class::Bend, (-1.3, 3.4), 0.4, 1.0, 20.0)
+    },
 ];
 
 /// Joint angles: gait at `phase` with amplitude `amp` (0 standing, 1 walking),
