@@ -150,6 +150,66 @@ impl Motion {
         }
     }
 
+    /// The same motion by a body of proportions `dims`: each frame rebuilt
+    /// from the mid-hip outwards along the clip's own directions (the hip
+    /// and shoulder lines, the torso, every limb segment) at `dims`'s
+    /// lengths, the face scaled about the shoulders' middle to `dims`'s
+    /// eye height above them, the clip's lowest ankles (their 5th
+    /// percentile) at `dims`'s ankle height. The bundled clips come retargeted onto fixed figures
+    /// (the Daz one has 23 cm between its shoulder joints, the CC_Base
+    /// dummy 22 cm upper arms); a performer gets a plausible body this way.
+    pub fn with_body(&self, dims: &BodyDims) -> Motion {
+        let mid = |f: &[DVec3; 17], a: usize, b: usize| (f[a] + f[b]) / 2.0;
+        let mut heads: Vec<f64> = (self.frames.iter())
+            .map(|f| mid(f, 1, 2).distance(mid(f, 5, 6)))
+            .collect();
+        heads.sort_by(f64::total_cmp);
+        let head = dims.eye_above_shoulder / heads[heads.len() / 2].max(1e-9);
+        let rebuild = |f: &[DVec3; 17]| {
+            let dir = |a: DVec3, b: DVec3| (b - a).normalize_or(DVec3::NEG_Y);
+            let mut o = *f;
+            let hip = mid(f, 11, 12);
+            let across = dir(f[12], f[11]) * (dims.hip_width / 2.0);
+            (o[11], o[12]) = (hip + across, hip - across);
+            let chest = hip + dir(hip, mid(f, 5, 6)) * dims.torso;
+            let across = dir(f[6], f[5]) * (dims.shoulder_width / 2.0);
+            (o[5], o[6]) = (chest + across, chest - across);
+            for (k, up, len) in [
+                (7, 5, dims.upper_arm),
+                (8, 6, dims.upper_arm),
+                (9, 7, dims.forearm),
+                (10, 8, dims.forearm),
+                (13, 11, dims.thigh),
+                (14, 12, dims.thigh),
+                (15, 13, dims.shank),
+                (16, 14, dims.shank),
+            ] {
+                o[k] = o[up] + dir(f[up], f[k]) * len;
+            }
+            let shoulders = mid(f, 5, 6);
+            for k in 0..5 {
+                o[k] = chest + (f[k] - shoulders) * head;
+            }
+            o
+        };
+        let mut frames: Vec<[DVec3; 17]> = self.frames.iter().map(rebuild).collect();
+        // The clip's floor: where its lowest ankles mostly are (its 5th
+        // percentile; the single lowest frame of a cartwheel or a kneel,
+        // rebuilt, can lie well under the rest).
+        let mut lows: Vec<f64> = frames.iter().map(|f| f[15].y.min(f[16].y)).collect();
+        lows.sort_by(f64::total_cmp);
+        let low = lows[lows.len() / 20];
+        let lift = DVec3::Y * (dims.ankle_height - low);
+        frames
+            .iter_mut()
+            .for_each(|f| f.iter_mut().for_each(|p| *p += lift));
+        Motion {
+            stature: dims.stature,
+            frames,
+            ..*self
+        }
+    }
+
     /// Seconds `from..to` of the motion (at least one frame).
     pub fn span(&self, from: f64, to: f64) -> Motion {
         let n = self.frames.len();
@@ -252,6 +312,38 @@ pub(crate) mod tests {
 
     fn walk() -> Motion {
         cmu_walk(1.8)
+    }
+
+    #[test]
+    fn with_body_keeps_the_directions_at_the_bodys_lengths() {
+        let m = walk();
+        let dims =
+            BodyDims::from_stature(1.7).scaled(&[1.05, 0.95, 1.0, 1.02, 0.98, 1.1, 0.9, 1.0]);
+        let b = m.with_body(&dims);
+        assert_eq!((b.frames.len(), b.stature), (m.frames.len(), dims.stature));
+        let mid = |f: &[DVec3; 17], a: usize, c: usize| (f[a] + f[c]) / 2.0;
+        let dir = |a: DVec3, c: DVec3| (c - a).normalize();
+        for (f, o) in m.frames.iter().zip(&b.frames) {
+            let near = |x: f64, want: f64| (x - want).abs() < 1e-9;
+            assert!(near(o[5].distance(o[6]), dims.shoulder_width));
+            assert!(near(o[11].distance(o[12]), dims.hip_width));
+            assert!(near(mid(o, 5, 6).distance(mid(o, 11, 12)), dims.torso));
+            for (k, up, len) in [
+                (9, 7, dims.forearm),
+                (7, 5, dims.upper_arm),
+                (15, 13, dims.shank),
+            ] {
+                assert!(near(o[k].distance(o[up]), len), "{k}");
+                assert!(
+                    dir(o[up], o[k]).distance(dir(f[up], f[k])) < 1e-9,
+                    "{k} turned"
+                );
+            }
+        }
+        let low = (b.frames.iter())
+            .map(|f| f[15].y.min(f[16].y))
+            .fold(9.0, f64::min);
+        assert!(low <= dims.ankle_height && low > dims.ankle_height - 0.01, "{low}");
     }
 
     #[test]

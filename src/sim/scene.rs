@@ -213,7 +213,12 @@ impl Person {
     /// A performer of `act` in a scene of `duration` s, their clips drawn
     /// from `part` (and their stature, first clip and heading) by `rng`.
     fn performing(act: &Act, part: Part, duration: f64, rng: &mut SmallRng) -> Person {
-        let stature = rng.random_range(1.55..1.95);
+        // Segments 5 % off the tables (1 SD, as people are), breadths and
+        // the head 7 %.
+        let sd = [0.05, 0.05, 0.05, 0.05, 0.05, 0.07, 0.07, 0.07];
+        let f = sd.map(|s: f64| (1.0 + s * normal(rng)).clamp(1.0 - 2.5 * s, 1.0 + 2.5 * s));
+        let dims = BodyDims::from_stature(rng.random_range(1.55..1.95)).scaled(&f);
+        let stature = dims.stature;
         let pool = clips::of(act.class, part);
         let yaw = (act.yaw_deg + rng.random_range(-30.0..30.0)).to_radians();
         let steer = Steer {
@@ -227,6 +232,7 @@ impl Person {
         // one-clip pool.
         let next = || {
             let m = pool[rng.random_range(0..pool.len())].motion(stature);
+            let m = m.with_body(&dims);
             let s = m.frames.len() as f64 / m.fps;
             let from = rng.random_range(0.0..=(s - PIECE_S).max(0.0));
             m.span(from, from + PIECE_S)
