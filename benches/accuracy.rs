@@ -8,6 +8,7 @@
 //!   with and without detector noise, then the errors of each motion class
 //!   and each joint in both parts.
 //!
+//! `-- tune` runs the real scenes' tuning part alone, for tuning runs.
 //! MOCAPD_BENCH_EXTRA appends TOML to every config (for tuning runs: tune
 //! on the scripted scenes and the tuning part, never on the held-out one);
 //! MOCAPD_BENCH_SEEDS sets how many seeds each row averages (default 6:
@@ -44,7 +45,13 @@ fn main() {
         scripted(&extra, seeds);
     }
     if wants("real") {
-        real(&extra, seeds);
+        real(&extra, seeds, &Scenario::REAL);
+    } else if only.iter().any(|o| o == "tune") {
+        let tune = Scenario::REAL.map(|s| s.part() == Some(Part::Tune));
+        let scenes: Vec<Scenario> = (Scenario::REAL.iter().zip(tune))
+            .filter_map(|(s, t)| t.then_some(*s))
+            .collect();
+        real(&extra, seeds, &scenes);
     }
 }
 
@@ -103,7 +110,7 @@ fn runs(
 
 /// The scenes of real motion, both parts: a row a scene and noise level,
 /// then per motion class and per joint, pooled over scenes and seeds.
-fn real(extra: &str, seeds: u64) {
+fn real(extra: &str, seeds: u64, scenes: &[Scenario]) {
     println!(
         "\nReal motion (CMU clips); tuning part seeds 1..={seeds}, held-out part seeds 101..={}",
         100 + seeds
@@ -111,7 +118,7 @@ fn real(extra: &str, seeds: u64) {
     header("scene", "detections");
     // (part, motion) -> (persons in view, matched, sums of matched-weighted metrics)
     let mut pooled: BTreeMap<(Part, String), Pool> = BTreeMap::new();
-    for scenario in Scenario::REAL {
+    for &scenario in scenes {
         let part = scenario.part().expect("a real scene has a part");
         let first = if part == Part::Tune { 1 } else { 101 };
         for (label, noise) in [("noisy (default)", 1.0), ("exact keypoints", 0.0)] {

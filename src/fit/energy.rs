@@ -172,8 +172,17 @@ pub struct Problem<'a> {
     /// false for a new track: no acceleration term yet.
     pub use_accel: bool,
     pub w: Weights,
-    /// The floor and the person's ankle height, when the floor is known.
-    pub floor: Option<(Floor, f64)>,
+    /// The floor contact, when the floor is known.
+    pub floor: Option<Ground>,
+}
+
+/// The floor a person stands on: the plane, their ankle height, and which
+/// feet (left, right) may touch it this frame (not seen swinging).
+#[derive(Clone, Copy, Debug)]
+pub struct Ground {
+    pub floor: Floor,
+    pub ankle_height: f64,
+    pub touch: [bool; 2],
 }
 
 impl Problem<'_> {
@@ -247,17 +256,17 @@ impl Problem<'_> {
         [limit, accel, pose]
     }
 
-    /// The standing (lower) ankle's height error, that ankle and the floor's
-    /// up vector, if a floor is known.
+    /// The standing ankle's height error (the lower of the feet that may
+    /// touch the floor), that ankle and the floor's up vector; None without
+    /// a floor or with both feet swinging (a run's or a jump's flight).
     fn floor_residual(&self, pose: &Pose) -> Option<(f64, usize, DVec3)> {
-        let (floor, ankle_h) = self.floor?;
-        let (l, r) = (coco::LEFT_ANKLE, coco::RIGHT_ANKLE);
-        let (hl, hr) = (
-            floor.height_of(self.skel.site(pose, l)),
-            floor.height_of(self.skel.site(pose, r)),
-        );
-        let (h, k) = if hl <= hr { (hl, l) } else { (hr, r) };
-        Some((h - ankle_h, k, floor.up))
+        let g = self.floor?;
+        let feet = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE];
+        let (h, k) = (feet.into_iter().zip(g.touch))
+            .filter(|(_, touch)| *touch)
+            .map(|(k, _)| (g.floor.height_of(self.skel.site(pose, k)), k))
+            .min_by(|a, b| a.0.total_cmp(&b.0))?;
+        Some((h - g.ankle_height, k, g.floor.up))
     }
 
     /// Gauss-Newton normal equations at `q` (FK `pose`): `h` ~ Hessian / 2,
@@ -403,7 +412,11 @@ mod tests {
                 w_pose: 0.01,
                 w_floor: 0.3,
             },
-            floor: Some((Floor::from_mounting(1.5, 10.0, 0.0), 0.07)),
+            floor: Some(Ground {
+                floor: Floor::from_mounting(1.5, 10.0, 0.0),
+                ankle_height: 0.07,
+                touch: [true; 2],
+            }),
         };
         let (mut h, mut g) = (Mat::zeros(), Vector::zeros());
         p.normal_equations(&q, &pose, &mut h, &mut g);
@@ -427,5 +440,25 @@ mod tests {
         // h is symmetric positive semi-definite.
         assert!((h - h.transpose()).abs().max() < 1e-12);
         assert!(h.symmetric_eigenvalues().min() > -1e-9);
+        // The floor holds the lower foot that may touch it; none in flight.
+        fn floor<'a>(p: &Problem<'a>, touch: [bool; 2]) -> Problem<'a> {
+            let mut out = *p;
+            if let Some(g) = out.floor.as_mut() {
+                g.touch = touch;
+            }
+            out
+        }
+        let (l, r) = (coco::LEFT_ANKLE, coco::RIGHT_ANKLE);
+        let (_, low, _) = p.floor_residual(&pose).unwrap();
+        let other = if low == l { r } else { l };
+        let touch = |k: usize| [k == l, k == r];
+        assert_eq!(
+            floor(&p, touch(other)).floor_residual(&pose).unwrap().1,
+            other
+        );
+        assert_eq!(floor(&p, touch(low)).floor_residual(&pose).unwrap().1, low);
+        let flight = floor(&p, [false; 2]);
+        assert!(flight.floor_residual(&pose).is_none());
+        assert!(flight.energy(&q, &pose) < p.energy(&q, &pose));
     }
 }

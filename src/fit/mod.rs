@@ -4,5 +4,5 @@
 pub mod energy;
 pub mod solver;
 
-pub use energy::{Observation, Problem, Weights};
+pub use energy::{Ground, Observation, Problem, Weights};
 pub use solver::{fit, FitStats, Schedule, Solver, Workspace};

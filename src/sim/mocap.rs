@@ -343,7 +343,10 @@ pub(crate) mod tests {
         let low = (b.frames.iter())
             .map(|f| f[15].y.min(f[16].y))
             .fold(9.0, f64::min);
-        assert!(low <= dims.ankle_height && low > dims.ankle_height - 0.01, "{low}");
+        assert!(
+            low <= dims.ankle_height && low > dims.ankle_height - 0.01,
+            "{low}"
+        );
     }
 
     #[test]

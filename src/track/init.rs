@@ -81,18 +81,23 @@ pub fn overlapping(a: &Observation, b: &Observation) -> bool {
 
 /// One frame's stature estimate from the floor plane: the standing ankle's ray
 /// meets the floor (at ankle height), and the eyes' ray is brought to the
-/// vertical line through that point (paper 4.1). None when the feet or eyes
-/// are not seen or the geometry is degenerate.
+/// vertical line through that point (paper 4.1). The standing ankle is the
+/// lower in the image of those that may `touch` the floor (left, right).
+/// None when no such foot or the eyes are not seen, or the geometry is
+/// degenerate.
 pub fn height_sample(
     cam: &Camera,
     floor: &Floor,
     obs: &Observation,
     ankle_height: f64,
+    touch: [bool; 2],
 ) -> Option<f64> {
     // The lower ankle in the image is the one on the ground.
     let ankle = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
         .into_iter()
-        .filter(|&k| obs.conf[k] > 0.0)
+        .zip(touch)
+        .filter(|&(k, may)| may && obs.conf[k] > 0.0)
+        .map(|(k, _)| k)
         .max_by(|&a, &b| obs.uv[a].y.total_cmp(&obs.uv[b].y))?;
     let eyes = mean_seen(obs, &[coco::LEFT_EYE, coco::RIGHT_EYE])?;
     let foot = floor.intersect(cam.ray(obs.uv[ankle]), ankle_height)?;
@@ -272,7 +277,7 @@ mod tests {
     fn height_from_the_floor_recovers_stature() {
         for h in [1.5, 1.7, 1.95] {
             let (cam, floor, skel, obs, _) = scene(h);
-            let est = height_sample(&cam, &floor, &obs, skel.dims.ankle_height).unwrap();
+            let est = height_sample(&cam, &floor, &obs, skel.dims.ankle_height, [true; 2]).unwrap();
             assert!((est - h).abs() < 0.01, "{h}: {est}");
         }
     }

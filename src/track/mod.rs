@@ -1,10 +1,11 @@
 //! Tracking: association of detections with tracks, track lifecycle, the
-//! initialisation of new persons, and the per-frame tracker tying them to the
-//! fitter.
+//! initialisation of new persons, foot contact (stance), and the per-frame
+//! tracker tying them to the fitter.
 
 pub mod assign;
 pub mod init;
 pub mod lifecycle;
+pub mod stance;
 pub mod tracker;
 
 pub use lifecycle::Event;

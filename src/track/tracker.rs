@@ -11,12 +11,13 @@
 use super::assign::Assigner;
 use super::init::{self, HeightEstimator};
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
+use super::stance::Feet;
 use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
 use crate::camera::Camera;
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
-use crate::fit::{self, Observation, Problem, Schedule, Solver, Weights, Workspace};
+use crate::fit::{self, Ground, Observation, Problem, Schedule, Solver, Weights, Workspace};
 use crate::formats::DetPerson;
 use glam::{DMat2, DVec2, DVec3};
 
@@ -79,6 +80,8 @@ pub struct Track {
     active: bool,
     /// Body centre and most points inside the image (see `init::in_view`).
     pub in_view: bool,
+    /// The ankles last seen, for foot contact.
+    feet: Feet,
 }
 
 /// Counters of the run.
@@ -120,6 +123,8 @@ pub struct Tracker {
     /// Stream time of the last step, and the interval to it.
     last_t: Option<f64>,
     dt: f64,
+    /// Stream time as the sum of the clamped frame intervals (monotonic).
+    clock: f64,
     pub stats: TrackerStats,
 }
 
@@ -147,6 +152,7 @@ impl Tracker {
             q_pred: [0.0; NUM_DOFS],
             active: false,
             in_view: false,
+            feet: Feet::default(),
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -170,6 +176,7 @@ impl Tracker {
             ws: Workspace::default(),
             last_t: None,
             dt: REF_DT,
+            clock: 0.0,
             stats: TrackerStats::default(),
             track_cfg: t.clone(),
             fit_cfg: cfg.fit.clone(),
@@ -224,6 +231,7 @@ impl Tracker {
             self.last_t = Some(t);
         }
         let dt = self.dt;
+        self.clock += dt;
         let nd = self.load_detections(persons);
         for tr in self.tracks.iter_mut().filter(|t| t.active) {
             predict(&self.cam, tr, dt, &mut self.ws.pose);
@@ -340,7 +348,11 @@ impl Tracker {
         let t = &mut self.tracks[i];
         t.score = score;
         t.conf = obs.conf;
-        refine_height(&self.cam, &self.track_cfg, t, obs);
+        let contact = t.feet.update(self.clock, obs, t.pred_size);
+        // Both feet seen swinging: in flight, nothing stands on the floor.
+        let flight = contact.iter().all(|c| !c.may_touch());
+        let touch = [!flight; 2];
+        refine_height(&self.cam, &self.track_cfg, t, obs, touch);
         let mut q = t.q_pred;
         let prob = Problem {
             skel: &t.skel,
@@ -349,7 +361,7 @@ impl Tracker {
             q_pred: &t.q_pred,
             use_accel: t.fitted >= 2,
             w,
-            floor: self.cam.floor.map(|f| (f, t.skel.dims.ankle_height)),
+            floor: ground(&self.cam, &t.skel, touch),
         };
         let schedule = Schedule {
             iterations,
@@ -407,9 +419,12 @@ impl Tracker {
         t.height_m = cfg.default_height_m;
         set_stature(t, &self.cam, cfg.default_height_m);
         t.fitted = 0;
-        refine_height(&self.cam, cfg, t, &obs);
-        let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
+        t.feet.reset();
         let size = init::person_size_2d(&obs) * obs.raw_scale();
+        // Too soon to tell a foot's contact: either may touch.
+        t.feet.update(self.clock, &obs, init::person_size_2d(&obs));
+        refine_height(&self.cam, cfg, t, &obs, [true; 2]);
+        let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
         let prob = Problem {
             skel: &t.skel,
             cam: &self.cam,
@@ -417,7 +432,7 @@ impl Tracker {
             q_pred: &q0,
             use_accel: false,
             w: weights(&self.fit_cfg, size, self.dt),
-            floor: self.cam.floor.map(|f| (f, t.skel.dims.ankle_height)),
+            floor: ground(&self.cam, &t.skel, [true; 2]),
         };
         // Design: shoulder order tells facing towards or away from the
         // camera, but not a profile; a fit from each quarter turn, keeping
@@ -488,20 +503,34 @@ fn set_stature(t: &mut Track, cam: &Camera, h: f64) {
 }
 
 /// Adds this frame's height sample while the estimate is not frozen.
-fn refine_height(cam: &Camera, cfg: &TrackingConfig, t: &mut Track, obs: &Observation) {
+fn refine_height(
+    cam: &Camera,
+    cfg: &TrackingConfig,
+    t: &mut Track,
+    obs: &Observation,
+    touch: [bool; 2],
+) {
     if !cfg.personalize_skeleton || t.height.is_frozen() {
         return;
     }
-    let sample = cam
-        .floor
-        .as_ref()
-        .and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height));
+    let sample = (cam.floor.as_ref())
+        .and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch));
     t.height.add(sample);
     if let Some(h) = t.height.estimate(cfg.min_height_m, cfg.max_height_m) {
         if (h - t.height_m).abs() > 1e-3 {
             set_stature(t, cam, h);
         }
     }
+}
+
+/// The floor contact of a fit: the floor, the person's ankle height and
+/// which feet may touch it; None without a floor.
+fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2]) -> Option<Ground> {
+    cam.floor.map(|floor| Ground {
+        floor,
+        ankle_height: skel.dims.ankle_height,
+        touch,
+    })
 }
 
 /// Stores a fitted pose, `dt` seconds after the previous one, and updates
