@@ -199,6 +199,9 @@ pub struct TrackingConfig {
     /// Legacy: consecutive missed frames instead of `death_s` (depends on the
     /// frame rate and on frames the daemon drops).
     pub death_frames: Option<u32>,
+    /// Seconds a confirmed track hidden behind a nearer tracked person may
+    /// go unseen (instead of `death_s`), kept by prediction and counted.
+    pub occlusion_s: f64,
     /// A matched detection scoring below this counts as a miss for its track.
     pub keep_score: f64,
     /// Upper bound on simultaneous tracks (candidates included).
@@ -223,6 +226,7 @@ impl Default for TrackingConfig {
             birth_frames: 2,
             death_s: 0.25,
             death_frames: None,
+            occlusion_s: 1.5,
             keep_score: 0.25,
             max_persons: 8,
             gate: 1.0,
@@ -460,6 +464,12 @@ impl Config {
                 t.death_s
             ));
         }
+        if !(t.occlusion_s.is_finite() && t.occlusion_s >= 0.0 && t.occlusion_s <= 3600.0) {
+            p.push(format!(
+                "tracking.occlusion_s = {} must be in [0, 3600] seconds",
+                t.occlusion_s
+            ));
+        }
         range_u(&mut p, "tracking.height_frames", t.height_frames, 1, 10_000);
         if t.max_persons == 0 || t.max_persons > MAX_PERSONS {
             p.push(format!(
@@ -673,6 +683,22 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("itters"), "{e}");
+    }
+
+    #[test]
+    fn occlusion_s_defaults_and_bad_values_are_named() {
+        let c = Config::from_toml(MIN, "t.toml").unwrap();
+        assert_eq!(c.tracking.occlusion_s, 1.5);
+        for bad in ["-1.0", "nan", "4000.0"] {
+            let text = format!("{MIN}[tracking]\nocclusion_s = {bad}\n");
+            let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
+            assert!(
+                e.contains("tracking.occlusion_s") && e.contains("[0, 3600]"),
+                "{e}"
+            );
+        }
+        let text = format!("{MIN}[tracking]\nocclusion_s = 0.0\n");
+        assert!(Config::from_toml(&text, "t.toml").is_ok(), "0 turns it off");
     }
 
     #[test]

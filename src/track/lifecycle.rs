@@ -16,6 +16,9 @@
 //!   `death_frames` is set instead, after that many consecutive misses, and
 //!   emits `Left`; a hit resets both. Seconds keep the rule the same at any
 //!   frame rate and when the daemon drops frames; frames are the legacy rule.
+//! * A confirmed track missed while hidden behind a nearer person (the
+//!   tracker tells) lives up to `occlusion_s` of misses instead (never less
+//!   than `death_s`); missed and no longer hidden, `death_s` applies again.
 //! * `force_delete` deletes at once (e.g. the track left the image).
 //! * Deleted is terminal: further calls are no-ops returning no event.
 //!
@@ -55,6 +58,8 @@ pub struct LifecycleParams {
     /// If set, consecutive missed frames that delete a confirmed track
     /// instead of `death_s` (0 behaves as 1).
     pub death_frames: Option<u32>,
+    /// Seconds of misses a hidden confirmed track survives.
+    pub occlusion_s: f64,
     /// A matched detection scoring below this counts as a miss.
     pub keep_score: f64,
     /// A candidate is confirmed only once one of its detections scored above
@@ -68,6 +73,7 @@ impl From<&TrackingConfig> for LifecycleParams {
             birth_frames: t.birth_frames,
             death_s: t.death_s,
             death_frames: t.death_frames,
+            occlusion_s: t.occlusion_s,
             keep_score: t.keep_score,
             birth_score: t.birth_score,
         }
@@ -229,6 +235,16 @@ impl Lifecycle {
     /// matched detection. Deletes a candidate silently; returns `Left` when a
     /// confirmed track has been missed for `death_s` (or `death_frames`).
     pub fn on_miss(&mut self, dt: f64, p: &LifecycleParams) -> Option<Event> {
+        self.miss(dt, p, false)
+    }
+
+    /// A miss while hidden behind a nearer person: as [`Lifecycle::on_miss`]
+    /// but a confirmed track lives `occlusion_s` (at least `death_s`).
+    pub fn on_hidden(&mut self, dt: f64, p: &LifecycleParams) -> Option<Event> {
+        self.miss(dt, p, true)
+    }
+
+    fn miss(&mut self, dt: f64, p: &LifecycleParams, hidden: bool) -> Option<Event> {
         if self.is_deleted() {
             return None;
         }
@@ -243,6 +259,7 @@ impl Lifecycle {
                 let misses = misses.saturating_add(1);
                 self.missed_s += dt;
                 let dead = match p.death_frames {
+                    _ if hidden => self.missed_s >= p.occlusion_s.max(p.death_s) - 1e-9,
                     Some(n) => misses >= n.max(1),
                     // A hair of slack: 8 frames at 30 fps are 0.2666.. s.
                     None => self.missed_s >= p.death_s - 1e-9,
@@ -281,8 +298,47 @@ mod tests {
             birth_frames: birth,
             death_s: 0.0,
             death_frames: Some(death),
+            occlusion_s: 0.0,
             keep_score: 0.3,
             birth_score: 0.25,
+        }
+    }
+
+    #[test]
+    fn a_hidden_track_lives_occlusion_s_and_dies_at_death_s_once_unhidden() {
+        let p = LifecycleParams {
+            death_s: 0.25,
+            death_frames: None,
+            occlusion_s: 1.0,
+            ..params(1, 1)
+        };
+        let mut ids = IdAllocator::new();
+        let (mut lc, _) = Lifecycle::spawn(0.9, &p, &mut ids);
+        // 29 hidden misses (0.97 s) keep it; the 30th deletes it.
+        for _ in 0..29 {
+            assert_eq!(lc.on_hidden(DT, &p), None);
+        }
+        assert_eq!(lc.on_hidden(DT, &p), Some(Event::Left { id: 1 }));
+        // Hidden for 0.5 s, then missed in plain view: past death_s, gone.
+        let (mut lc, _) = Lifecycle::spawn(0.9, &p, &mut ids);
+        for _ in 0..15 {
+            assert_eq!(lc.on_hidden(DT, &p), None);
+        }
+        assert_eq!(lc.on_miss(DT, &p), Some(Event::Left { id: 2 }));
+        // A hit resets the clock; occlusion_s below death_s is death_s.
+        let (mut lc, _) = Lifecycle::spawn(0.9, &p, &mut ids);
+        for _ in 0..20 {
+            lc.on_hidden(DT, &p);
+        }
+        lc.on_hit(0.9, DT, &p, &mut ids);
+        assert_eq!(lc.on_miss(DT, &p), None);
+        let short = LifecycleParams {
+            occlusion_s: 0.1,
+            ..p
+        };
+        let (mut lc, _) = Lifecycle::spawn(0.9, &short, &mut ids);
+        for _ in 0..7 {
+            assert_eq!(lc.on_hidden(DT, &short), None, "death_s still holds");
         }
     }
 

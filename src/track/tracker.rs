@@ -39,6 +39,15 @@ const MIN_SHARED: usize = 3;
 const VELOCITY_SMOOTHING: f64 = 0.6;
 /// A coasting track whose projection keeps fewer sites in the image has left.
 const MIN_SITES_IN_VIEW: usize = 5;
+/// A confirmed track that was hidden behind a nearer person and that the
+/// gated assignment left unmatched may still take an unassigned detection
+/// over its predicted box (half of the smaller box or more) costing up to
+/// this many gates: the person coming out from behind the other.
+const SECOND_CHANCE_GATES: f64 = 2.5;
+/// A track moving faster than this (m/s) is not kept while hidden: a
+/// walker's or a runner's path behind someone is not its prediction's (they
+/// turn, stop, come out elsewhere), and a kept track would double them.
+const HIDDEN_MAX_SPEED: f64 = 1.5;
 /// The frame interval the motion priors were tuned at (30 fps). Velocities
 /// are per second, and the smoothing and the acceleration weight are scaled
 /// from this interval to the actual one, so dropped frames or another frame
@@ -82,6 +91,8 @@ pub struct Track {
     pub in_view: bool,
     /// The ankles last seen, for foot contact.
     feet: Feet,
+    /// Missed while hidden behind a nearer person, since its last hit.
+    hidden: bool,
 }
 
 /// Counters of the run.
@@ -93,6 +104,10 @@ pub struct TrackerStats {
     /// Unassigned detections lying over a confirmed track's (see
     /// `over_a_track`), not started.
     pub births_refused_overlap: u64,
+    /// Tracks matched by the second chance (see SECOND_CHANCE_GATES).
+    pub second_chances: u64,
+    /// Track-frames missed while hidden behind a nearer tracked person.
+    pub hidden: u64,
     pub swaps_fixed: u64,
     /// Persons fitted (matched or born) in the last step.
     pub fitted_last_step: usize,
@@ -153,6 +168,7 @@ impl Tracker {
             active: false,
             in_view: false,
             feet: Feet::default(),
+            hidden: false,
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -255,6 +271,7 @@ impl Tracker {
         for (j, taken) in self.det_taken[..nd].iter_mut().enumerate() {
             *taken = self.assigner.col_assignment()[j].is_some();
         }
+        self.second_chance(nd);
         for i in 0..nt {
             if !self.tracks[i].active {
                 continue;
@@ -272,7 +289,10 @@ impl Tracker {
                         .life
                         .on_hit(score, dt, &self.life, &mut self.ids)
                 }
-                None => self.coast(i),
+                None => {
+                    let hidden = self.hidden(i);
+                    self.coast(i, hidden)
+                }
             };
             self.events.extend(ev);
             if self.tracks[i].life.is_deleted() {
@@ -284,6 +304,59 @@ impl Tracker {
                 self.birth(j, nd);
             }
         }
+    }
+
+    /// Gives each hidden confirmed track the gated assignment left unmatched the
+    /// unassigned detection over its predicted box that costs least, if
+    /// within SECOND_CHANCE_GATES gates; the nearest tracks choose first.
+    fn second_chance(&mut self, nd: usize) {
+        let gate = SECOND_CHANCE_GATES * self.track_cfg.gate;
+        let mut waiting: Vec<usize> = (0..self.tracks.len())
+            .filter(|&i| {
+                let t = &self.tracks[i];
+                t.active && t.life.is_confirmed() && t.hidden && self.row_match[i].is_none()
+            })
+            .collect();
+        waiting.sort_by(|&a, &b| depth(&self.tracks[a]).total_cmp(&depth(&self.tracks[b])));
+        for i in waiting {
+            let Some(pred) = predicted_box(&self.tracks[i]) else {
+                continue;
+            };
+            let best = (0..nd)
+                .filter(|&j| !self.det_taken[j])
+                .filter(|&j| {
+                    init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(pred, b, 0.5))
+                })
+                .map(|j| (j, self.cost[i * nd + j]))
+                .filter(|&(_, c)| c <= gate)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((j, _)) = best {
+                self.row_match[i] = Some(j);
+                self.det_taken[j] = true;
+                self.stats.second_chances += 1;
+            }
+        }
+    }
+
+    /// Whether unmatched track `i` is hidden: its predicted box lies half
+    /// or more under the detection of a nearer track matched this frame,
+    /// and it moves slowly enough (HIDDEN_MAX_SPEED) for its prediction to
+    /// hold while hidden.
+    fn hidden(&self, i: usize) -> bool {
+        let me = &self.tracks[i];
+        let speed = DVec3::from_slice(&me.vel[dof::TX..=dof::TZ]).length();
+        let Some(pred) = predicted_box(me).filter(|_| speed < HIDDEN_MAX_SPEED) else {
+            return false;
+        };
+        (0..self.tracks.len()).any(|k| {
+            let (o, Some(j)) = (&self.tracks[k], self.row_match[k]) else {
+                return false;
+            };
+            k != i
+                && o.active
+                && depth(o) < depth(me)
+                && init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(pred, b, 0.5))
+        })
     }
 
     /// Whether unassigned detection `j` lies over one a confirmed track took
@@ -348,6 +421,7 @@ impl Tracker {
         let t = &mut self.tracks[i];
         t.score = score;
         t.conf = obs.conf;
+        t.hidden = false;
         let contact = t.feet.update(self.clock, obs, t.pred_size);
         // Both feet seen swinging: in flight, nothing stands on the floor.
         let flight = contact.iter().all(|c| !c.may_touch());
@@ -378,7 +452,7 @@ impl Tracker {
     /// No detection for track `i`: it moves on at its root's velocity (a
     /// person walking out of view leaves it), limbs held; it ends once it
     /// left the image.
-    fn coast(&mut self, i: usize) -> Option<Event> {
+    fn coast(&mut self, i: usize, hidden: bool) -> Option<Event> {
         let t = &mut self.tracks[i];
         let mut q = t.q;
         q[dof::TX..=dof::TZ].copy_from_slice(&t.q_pred[dof::TX..=dof::TZ]);
@@ -387,6 +461,11 @@ impl Tracker {
         t.conf = [0.0; NUM_KEYPOINTS];
         if !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
             return t.life.force_delete();
+        }
+        if hidden {
+            self.stats.hidden += 1;
+            t.hidden = true;
+            return t.life.on_hidden(self.dt, &self.life);
         }
         t.life.on_miss(self.dt, &self.life)
     }
@@ -419,6 +498,7 @@ impl Tracker {
         t.height_m = cfg.default_height_m;
         set_stature(t, &self.cam, cfg.default_height_m);
         t.fitted = 0;
+        t.hidden = false;
         t.feet.reset();
         let size = init::person_size_2d(&obs) * obs.raw_scale();
         // Too soon to tell a foot's contact: either may touch.
@@ -521,6 +601,17 @@ fn refine_height(
             set_stature(t, cam, h);
         }
     }
+}
+
+/// The box of a track's predicted keypoints (ideal pixels).
+fn predicted_box(t: &Track) -> Option<(DVec2, DVec2)> {
+    let seen = (t.pred_uv.iter().zip(&t.pred_ok)).filter(|(_, ok)| **ok);
+    coco::bounds(seen.map(|(p, _)| *p))
+}
+
+/// A track's depth: its mid-hip's distance along the optical axis, m.
+fn depth(t: &Track) -> f64 {
+    (t.sites[coco::LEFT_HIP].z + t.sites[coco::RIGHT_HIP].z) / 2.0
 }
 
 /// The floor contact of a fit: the floor, the person's ankle height and
@@ -656,5 +747,44 @@ mod tests {
             .collect();
         let err = upper_arm(&track.sites).distance(upper_arm(&truth_sites));
         assert!(err < 0.12, "upper arm off by {err:.3} m");
+    }
+
+    /// The kiosk's dancer is hidden behind the striker in front of them for
+    /// stretches longer than death_s: kept while hidden and taken back under
+    /// the same id (seed 2), by the second chance where the gated
+    /// assignment does not (seed 6), they are counted throughout.
+    #[test]
+    fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
+        use crate::formats::PoseFrame;
+        use crate::sim::{evaluate, Part};
+        let run = |seed: u64, extra: &str| {
+            let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
+            let text = format!("{}\n{extra}", scene.camera_toml);
+            let cfg = Config::from_toml(&text, "scene").unwrap();
+            let mut stage = crate::stage::Stage::new(&cfg);
+            let poses: Vec<PoseFrame> = (scene.detections.iter())
+                .map(|f| stage.process(f.frame, f.t, &f.persons).clone())
+                .collect();
+            let stats = stage.tracker().stats;
+            (evaluate(&scene.camera(), &scene.truth, &poses), stats)
+        };
+        let (kept, stats) = run(2, "");
+        let (dropped, _) = run(2, "[tracking]\nocclusion_s = 0.0");
+        assert!(stats.hidden > 10, "{stats:?}");
+        assert!(
+            kept.count_accuracy >= 0.96 && kept.id_switches == 0,
+            "{kept}"
+        );
+        assert!(
+            dropped.count_accuracy < kept.count_accuracy - 0.05 && dropped.id_switches > 0,
+            "without it: {dropped}"
+        );
+        assert!(kept.precision > 0.99, "no duplicate: {kept}");
+        let (kept, stats) = run(6, "");
+        assert!(
+            stats.second_chances > 0 && kept.id_switches == 0,
+            "{stats:?} {kept}"
+        );
+        assert!(kept.precision > 0.99, "no duplicate: {kept}");
     }
 }
