@@ -40,6 +40,11 @@ fn main() {
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
+    const PARTS: [&str; 3] = ["scripted", "real", "tune"];
+    if let Some(bad) = only.iter().find(|o| !PARTS.contains(&o.as_str())) {
+        eprintln!("accuracy: unknown part \"{bad}\" (use scripted, real or tune)");
+        std::process::exit(64);
+    }
     let wants = |part: &str| only.is_empty() || only.iter().any(|o| o == part);
     if wants("scripted") {
         scripted(&extra, seeds);
@@ -47,17 +52,16 @@ fn main() {
     if wants("real") {
         real(&extra, seeds, &Scenario::REAL);
     } else if only.iter().any(|o| o == "tune") {
-        let tune = Scenario::REAL.map(|s| s.part() == Some(Part::Tune));
-        let scenes: Vec<Scenario> = (Scenario::REAL.iter().zip(tune))
-            .filter_map(|(s, t)| t.then_some(*s))
+        let scenes: Vec<Scenario> = (Scenario::REAL.into_iter())
+            .filter(|s| s.part() == Some(Part::Tune))
             .collect();
         real(&extra, seeds, &scenes);
     }
 }
 
-const HEADER: [&str; 12] = [
+const HEADER: [&str; 11] = [
     "count", "recall", "MPJPE", "PA-MPJ", "root m", "root%", "IDsw", "accel", "hgt m", "us/pers",
-    "prec", "",
+    "prec",
 ];
 
 /// The table head: the row's name columns, then the metrics.
@@ -111,10 +115,15 @@ fn runs(
 /// The scenes of real motion, both parts: a row a scene and noise level,
 /// then per motion class and per joint, pooled over scenes and seeds.
 fn real(extra: &str, seeds: u64, scenes: &[Scenario]) {
-    println!(
-        "\nReal motion (CMU clips); tuning part seeds 1..={seeds}, held-out part seeds 101..={}",
-        100 + seeds
-    );
+    let held = scenes.iter().any(|s| s.part() == Some(Part::Held));
+    let parts = match held {
+        true => format!(
+            "tuning part seeds 1..={seeds}, held-out part seeds 101..={}",
+            100 + seeds
+        ),
+        false => format!("tuning part alone, seeds 1..={seeds}"),
+    };
+    println!("\nReal motion (CMU clips); {parts}");
     header("scene", "detections");
     // (part, motion) -> (persons in view, matched, sums of matched-weighted metrics)
     let mut pooled: BTreeMap<(Part, String), Pool> = BTreeMap::new();
@@ -217,8 +226,10 @@ impl Pool {
 
 /// "left_shoulder" as "l_shou".
 fn short(name: &str) -> String {
-    let (side, joint) = name.split_once('_').unwrap_or(("", name));
-    format!("{}_{}", &side[..1], &joint[..joint.len().min(4)])
+    match name.split_once('_') {
+        Some((side, joint)) => format!("{}_{}", &side[..1], &joint[..joint.len().min(4)]),
+        None => name.chars().take(6).collect(),
+    }
 }
 
 /// The scripted scenes through the full method, the ablations and the

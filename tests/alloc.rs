@@ -133,6 +133,34 @@ fn tracker_step_does_not_allocate_after_warm_up() {
     assert_eq!(allocations, 0, "heap allocations during 110 tracked frames");
 }
 
+/// People hidden behind nearer ones and taken back by the second chance
+/// (the kiosk scene, seed 6) cost no allocation either.
+#[test]
+fn hidden_people_and_second_chances_do_not_allocate() {
+    use mocapd::sim::{generate, Part, Scenario};
+    let scene = generate(Scenario::Kiosk(Part::Tune), 6, 1.0);
+    let cfg = Config::from_toml(&scene.camera_toml, "kiosk.toml").unwrap();
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let mut tracker = Tracker::new(&cfg);
+    for f in &scene.detections[..30] {
+        tracker.step(f.t, &f.persons);
+    }
+    let before = tracker.stats;
+    COUNT.store(0, Ordering::SeqCst);
+    arm(true);
+    for f in &scene.detections[30..] {
+        tracker.step(f.t, &f.persons);
+    }
+    arm(false);
+    let allocations = COUNT.load(Ordering::SeqCst);
+    let s = tracker.stats;
+    assert!(
+        s.hidden > before.hidden && s.second_chances > before.second_chances,
+        "the scene hides someone and gives a second chance: {s:?}"
+    );
+    assert_eq!(allocations, 0, "heap allocations during 330 tracked frames");
+}
+
 /// Replays the scene's detections, as the real detector would fill `out`.
 struct Scripted(Vec<Vec<DetPerson>>);
 

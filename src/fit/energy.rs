@@ -6,7 +6,8 @@
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior)
 //!      + w_P (p_H * (hip_flex_L + hip_flex_R))^2                        (hips' common mode)
-//!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact)
+//!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
+//!        the lower of the feet that may touch, none in a run's flight)
 //!
 //! Maximising the paper's E_fit - w_L E_L - w_A E_A is minimising this. The
 //! Gaussian-kernel term is the Welsch robust loss; its Gauss-Newton form is
@@ -177,7 +178,8 @@ pub struct Problem<'a> {
 }
 
 /// The floor a person stands on: the plane, their ankle height, and which
-/// feet (left, right) may touch it this frame (not seen swinging).
+/// feet (left, right) may touch it this frame (the tracker clears both
+/// while both are seen swinging).
 #[derive(Clone, Copy, Debug)]
 pub struct Ground {
     pub floor: Floor,

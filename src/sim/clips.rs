@@ -5,8 +5,9 @@
 //! format (writing and reading it) and the catalogue: each clip's motion
 //! class and whether it is a tuning clip or a held-out one.
 //!
-//! The held-out part is for reporting only: nothing is tuned on it, and the
-//! pose prior is learned from the tuning clips alone.
+//! The held-out part is for reporting only: nothing is tuned on it, and
+//! anything learned from clips (a pose prior) is to learn from the tuning
+//! clips alone.
 
 use super::mocap::{self, Motion};
 use crate::coco::{NAMES, NUM_KEYPOINTS as K};

@@ -284,6 +284,7 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         }
     }
 
+    all.truth = n_truth;
     let overall = all.score("");
     Report {
         frames: n,

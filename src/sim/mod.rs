@@ -39,7 +39,7 @@ pub enum Scenario {
     /// fitting speed benchmark's load. Not in [`Scenario::ALL`].
     Crowd(u8),
     /// 12 s of real motion (CMU clips), the walk camera: a walker, a runner,
-    /// a jumper, a basketball player at 4 to 10 m. Held out: other clips, a
+    /// a jumper, a basketball player at 4 to 12 m. Held out: other clips, a
     /// lower and wider camera, the stage mirrored.
     Street(Part),
     /// 12 s of real motion before a wide-angle kiosk camera at 2.5 to 4.5
@@ -136,8 +136,8 @@ impl Scenario {
     /// whole image; a negative k3 would fold back before the raw corners).
     /// `Street` uses the walk camera, `Kiosk` a 93 degree lens 1.8 m high
     /// pitched 15 degrees; their held-out cameras differ: the street's
-    /// lower, level and wider (f = 500), the kiosk's with stronger and
-    /// decentred distortion, lower and less pitched.
+    /// lower, less pitched (5 degrees) and wider (f = 500), the kiosk's
+    /// with stronger and decentred distortion, lower and less pitched.
     pub fn camera_toml(self) -> String {
         let opencv = |f: f64, k: &str| {
             format!(

@@ -34,9 +34,7 @@ fn yaw_of(v: DVec3) -> f64 {
     f64::atan2(-v.x, -v.z)
 }
 
-fn mid_hip(f: &Sites) -> DVec3 {
-    (f[coco::LEFT_HIP] + f[coco::RIGHT_HIP]) / 2.0
-}
+use coco::mid_hip;
 
 /// Where the body faces, from the hips' and shoulders' left-right lines,
 /// in a frame whose up is `up`: left x up is forward.
@@ -53,6 +51,9 @@ struct Segment {
     origin: DVec3,
     at: DVec3,
     start: f64,
+    /// How far it was turned from the last segment's facing where they
+    /// join (radians, unwrapped): the blend turns through exactly this.
+    join_turn: f64,
 }
 
 impl Segment {
@@ -66,6 +67,7 @@ impl Segment {
             origin: mid_hip(f).with_y(0.0),
             at: DVec3::new(at.x, 0.0, at.y),
             start,
+            join_turn: 0.0,
             motion,
         }
     }
@@ -145,10 +147,10 @@ fn blend(a: &Sites, b: &Sites, w: f64) -> Sites {
     out
 }
 
-/// The frame of `next` (in its first half) whose pose, about the hip and
-/// turned to face the same way, is nearest `pose` (hip-relative, yaw 0):
-/// where a chained clip is entered.
-fn entry(next: &Motion, pose: &Sites) -> usize {
+/// The frame of `next` (in its first half, leaving at least `keep` frames)
+/// whose pose, about the hip and turned to face the same way, is nearest
+/// `pose` (hip-relative, yaw 0): where a chained clip is entered.
+fn entry(next: &Motion, pose: &Sites, keep: usize) -> usize {
     let cost = |f: &Sites| {
         let (_, _, local) = decompose(&f.map(to_body));
         local
@@ -157,7 +159,12 @@ fn entry(next: &Motion, pose: &Sites) -> usize {
             .map(|(p, q)| p.distance_squared(*q))
             .sum::<f64>()
     };
-    (0..next.frames.len().div_ceil(2))
+    let last = next
+        .frames
+        .len()
+        .div_ceil(2)
+        .min(next.frames.len().saturating_sub(keep));
+    (0..last.max(1))
         .min_by(|&i, &j| cost(&next.frames[i]).total_cmp(&cost(&next.frames[j])))
         .unwrap_or(0)
 }
@@ -216,7 +223,10 @@ impl Performer {
             // The next clip's entry frame is shown with the last's k-th.
             let k = last.len().saturating_sub(overlap).max(1);
             let (hip, facing, pose) = decompose(&last.base(k));
-            motion.frames.drain(..entry(&motion, &pose));
+            // Every piece outlasts two overlaps: at most two play at once.
+            motion
+                .frames
+                .drain(..entry(&motion, &pose, 2 * overlap + 2));
             let here = DVec2::new(hip.x, hip.z);
             let at = last.start + k as f64 / last.motion.fps;
             let mut seg = Segment::new(motion, here, facing, at);
@@ -225,6 +235,7 @@ impl Performer {
                 let want = heading(away) - seg.travel_offset();
                 let turn = wrap(want - facing).clamp(-steer.max_turn, steer.max_turn);
                 seg = Segment::new(seg.motion, here, facing + turn, at);
+                seg.join_turn = turn;
             }
             segs.push(seg);
         }
@@ -250,7 +261,10 @@ impl Performer {
                 let w = (kb + 1) as f64 / (self.overlap + 1) as f64;
                 let (ha, ya, la) = decompose(&self.segs[i].base(ka));
                 let (hb, yb, lb) = decompose(&self.segs[j].base(kb));
-                let turn = DMat3::from_rotation_y(ya + w * wrap(yb - ya));
+                // The two facings' difference, kept continuous from the
+                // join's turn (a plain wrap flips past a half turn).
+                let join = self.segs[j].join_turn;
+                let turn = DMat3::from_rotation_y(ya + w * (join + wrap(yb - ya - join)));
                 let hip = ha.lerp(hb, w);
                 let mut out = blend(&la, &lb, w).map(|p| hip + turn * p);
                 // Feet as high as the two clips' are, blended: kept

@@ -1,6 +1,7 @@
 //! Synthetic multi-person scenes with ground truth. Owns the simulated people
 //! (bodies with individual proportions, gait, gestures, placement on the
-//! floor) and the simulated 2D detector (pixel noise scaled to the person's
+//! floor; and the performers of real motion, their bodies and clips drawn
+//! from the seed) and the simulated 2D detector (pixel noise scaled to the person's
 //! size, dropped keypoints, occlusion by nearer people, left/right swaps,
 //! ghost detections), all deterministic from the seed.
 //!

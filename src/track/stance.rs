@@ -23,8 +23,8 @@ pub const STANCE_SPEED: f64 = 1.7;
 const BASELINE_S: f64 = 0.09;
 /// Ankles older than this are forgotten, seconds.
 const MEMORY_S: f64 = 0.25;
-/// Frames remembered.
-const N: usize = 8;
+/// Frames remembered: MEMORY_S at up to 128 fps.
+const N: usize = 32;
 
 /// What is known of one foot's contact this frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -133,6 +133,10 @@ pub struct Tracker {
     swapped: Vec<bool>,
     row_match: Vec<Option<usize>>,
     det_taken: Vec<bool>,
+    /// Per slot: unmatched this frame and hidden behind a nearer person.
+    hidden_now: Vec<bool>,
+    /// Slots waiting for a second chance, nearest first.
+    waiting: Vec<usize>,
     events: Vec<Event>,
     ws: Workspace,
     /// Stream time of the last step, and the interval to it.
@@ -188,6 +192,8 @@ impl Tracker {
             swapped: vec![false; n * MAX_DETECTIONS],
             row_match: vec![None; n],
             det_taken: vec![false; MAX_DETECTIONS],
+            hidden_now: vec![false; n],
+            waiting: Vec::with_capacity(n),
             events: Vec::with_capacity(2 * n + 2),
             ws: Workspace::default(),
             last_t: None,
@@ -272,6 +278,10 @@ impl Tracker {
             *taken = self.assigner.col_assignment()[j].is_some();
         }
         self.second_chance(nd);
+        // Before any track is updated: every depth is last frame's.
+        for i in 0..nt {
+            self.hidden_now[i] = self.row_match[i].is_none() && self.hidden(i);
+        }
         for i in 0..nt {
             if !self.tracks[i].active {
                 continue;
@@ -289,10 +299,7 @@ impl Tracker {
                         .life
                         .on_hit(score, dt, &self.life, &mut self.ids)
                 }
-                None => {
-                    let hidden = self.hidden(i);
-                    self.coast(i, hidden)
-                }
+                None => self.coast(i, self.hidden_now[i]),
             };
             self.events.extend(ev);
             if self.tracks[i].life.is_deleted() {
@@ -311,22 +318,20 @@ impl Tracker {
     /// within SECOND_CHANCE_GATES gates; the nearest tracks choose first.
     fn second_chance(&mut self, nd: usize) {
         let gate = SECOND_CHANCE_GATES * self.track_cfg.gate;
-        let mut waiting: Vec<usize> = (0..self.tracks.len())
-            .filter(|&i| {
-                let t = &self.tracks[i];
-                t.active && t.life.is_confirmed() && t.hidden && self.row_match[i].is_none()
-            })
-            .collect();
-        waiting.sort_by(|&a, &b| depth(&self.tracks[a]).total_cmp(&depth(&self.tracks[b])));
-        for i in waiting {
+        let mut waiting = std::mem::take(&mut self.waiting);
+        waiting.clear();
+        waiting.extend((0..self.tracks.len()).filter(|&i| {
+            let t = &self.tracks[i];
+            t.active && t.life.is_confirmed() && t.hidden && self.row_match[i].is_none()
+        }));
+        waiting
+            .sort_unstable_by(|&a, &b| depth(&self.tracks[a]).total_cmp(&depth(&self.tracks[b])));
+        for &i in &waiting {
             let Some(pred) = predicted_box(&self.tracks[i]) else {
                 continue;
             };
             let best = (0..nd)
-                .filter(|&j| !self.det_taken[j])
-                .filter(|&j| {
-                    init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(pred, b, 0.5))
-                })
+                .filter(|&j| !self.det_taken[j] && self.covers(j, pred))
                 .map(|j| (j, self.cost[i * nd + j]))
                 .filter(|&(_, c)| c <= gate)
                 .min_by(|a, b| a.1.total_cmp(&b.1));
@@ -336,14 +341,24 @@ impl Tracker {
                 self.stats.second_chances += 1;
             }
         }
+        self.waiting = waiting;
     }
 
-    /// Whether unmatched track `i` is hidden: its predicted box lies half
+    /// Whether detection `j`'s seen box covers half or more of `area` (or
+    /// the other way round).
+    fn covers(&self, j: usize, area: (DVec2, DVec2)) -> bool {
+        init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(area, b, 0.5))
+    }
+
+    /// Whether confirmed track `i` is hidden: its predicted box lies half
     /// or more under the detection of a nearer track matched this frame,
     /// and it moves slowly enough (HIDDEN_MAX_SPEED) for its prediction to
-    /// hold while hidden.
+    /// hold while hidden. Never with `occlusion_s = 0`.
     fn hidden(&self, i: usize) -> bool {
         let me = &self.tracks[i];
+        if !(me.active && me.life.is_confirmed()) || self.track_cfg.occlusion_s <= 0.0 {
+            return false;
+        }
         let speed = DVec3::from_slice(&me.vel[dof::TX..=dof::TZ]).length();
         let Some(pred) = predicted_box(me).filter(|_| speed < HIDDEN_MAX_SPEED) else {
             return false;
@@ -352,10 +367,7 @@ impl Tracker {
             let (o, Some(j)) = (&self.tracks[k], self.row_match[k]) else {
                 return false;
             };
-            k != i
-                && o.active
-                && depth(o) < depth(me)
-                && init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(pred, b, 0.5))
+            k != i && o.active && depth(o) < depth(me) && self.covers(j, pred)
         })
     }
 
@@ -364,11 +376,13 @@ impl Tracker {
     /// detector's repeat), or someone hidden behind them, either way no
     /// second track.
     fn over_a_track(&self, j: usize, nd: usize) -> bool {
-        (0..nd).any(|k| {
-            self.det_taken[k]
-                && self.assigner.col_assignment()[k]
-                    .is_some_and(|i| self.tracks[i].life.is_confirmed())
-                && init::overlapping(&self.obs[j], &self.obs[k])
+        // row_match, not the assigner's columns: second chances took some.
+        (0..self.tracks.len()).any(|i| {
+            self.row_match[i].is_some_and(|k| {
+                k < nd
+                    && self.tracks[i].life.is_confirmed()
+                    && init::overlapping(&self.obs[j], &self.obs[k])
+            })
         })
     }
 
@@ -611,7 +625,7 @@ fn predicted_box(t: &Track) -> Option<(DVec2, DVec2)> {
 
 /// A track's depth: its mid-hip's distance along the optical axis, m.
 fn depth(t: &Track) -> f64 {
-    (t.sites[coco::LEFT_HIP].z + t.sites[coco::RIGHT_HIP].z) / 2.0
+    coco::mid_hip(&t.sites).z
 }
 
 /// The floor contact of a fit: the floor, the person's ankle height and
