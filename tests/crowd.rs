@@ -58,10 +58,7 @@ fn tiles_find_the_nine_people_the_full_frame_caps_at_six() {
         "tiles",
         "tiles = \"always\"\ntile_grid = [3, 3]\nmax_inferences = 10",
     );
-    let mut all = Tally::default();
-    for t in &tiled {
-        all += *t;
-    }
+    let all: Tally = tiled.iter().copied().sum();
     assert!(all.recall() >= 0.95, "{all:?}: {tiled:?}");
     let nine = tiled.iter().filter(|t| t.found == 9).count();
     assert!(nine >= 11, "nine people in {nine} of 13 mosaics: {tiled:?}");
@@ -77,13 +74,7 @@ fn a_wide_input_sees_a_wide_mosaic_larger() {
     // 608x256 one at 0.86 (the frame's aspect at height 256).
     let d = common::daemon::dir("crowd", "wide");
     let scene = crowd::mosaic(&d, 4, 2);
-    let total = |v: Vec<Tally>| {
-        let mut all = Tally::default();
-        for t in v {
-            all += t;
-        }
-        all
-    };
+    let total = |v: Vec<Tally>| v.into_iter().sum::<Tally>();
     let square = total(detect(&d, &scene, "square", "tiles = \"off\""));
     let wide = total(detect(
         &d,

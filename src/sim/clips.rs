@@ -84,6 +84,8 @@ pub struct Clip {
     pub part: Part,
     pub span: (f64, f64),
     text: &'static str,
+    /// The span's motion at the stored stature, parsed on first use.
+    parsed: OnceLock<Motion>,
 }
 
 macro_rules! clip {
@@ -97,6 +99,7 @@ macro_rules! clip {
             part: Part::$part,
             span: ($from, $to),
             text: include_str!(concat!("../../data/mocap/", $id, ".tsv")),
+            parsed: OnceLock::new(),
         }
     };
 }
@@ -159,18 +162,11 @@ pub fn of(class: Class, part: Part) -> Vec<&'static Clip> {
 impl Clip {
     /// The span's motion at `stature` metres.
     pub fn motion(&self, stature: f64) -> Motion {
-        static PARSED: OnceLock<Vec<Motion>> = OnceLock::new();
-        let all = PARSED.get_or_init(|| {
-            let parse = |c: &Clip| {
-                let m = read(c.text).unwrap_or_else(|e| panic!("data/mocap/{}.tsv: {e}", c.id));
-                m.span(c.span.0, c.span.1)
-            };
-            CLIPS.iter().map(parse).collect()
+        let m = self.parsed.get_or_init(|| {
+            let m = read(self.text).unwrap_or_else(|e| panic!("data/mocap/{}.tsv: {e}", self.id));
+            m.span(self.span.0, self.span.1)
         });
-        let i = (CLIPS.iter())
-            .position(|c| std::ptr::eq(c, self))
-            .expect("a catalogue entry");
-        all[i].scaled(stature)
+        m.scaled(stature)
     }
 }
 

@@ -58,6 +58,14 @@ impl Scenario {
         Scenario::Street(Part::Held),
         Scenario::Kiosk(Part::Held),
     ];
+    /// Every scenario `mocapd sim` knows: the accuracy bench's, the
+    /// crowds, the real ones.
+    pub fn every() -> impl Iterator<Item = Scenario> + Clone {
+        (Scenario::ALL.into_iter())
+            .chain(Scenario::CROWDS)
+            .chain(Scenario::REAL)
+    }
+
     /// The largest crowd.
     pub const MAX_CROWD: u8 = 6;
     /// `Crowd(1)` to `Crowd(MAX_CROWD)`.
@@ -184,15 +192,10 @@ impl std::fmt::Display for Scenario {
 impl std::str::FromStr for Scenario {
     type Err = String;
     fn from_str(s: &str) -> Result<Scenario, String> {
-        let all = || {
-            (Scenario::ALL.into_iter())
-                .chain(Scenario::CROWDS)
-                .chain(Scenario::REAL)
-        };
-        all()
+        Scenario::every()
             .find(|c| c.name().eq_ignore_ascii_case(s.trim()))
             .ok_or_else(|| {
-                let names: Vec<_> = all().map(|c| c.name()).collect();
+                let names: Vec<_> = Scenario::every().map(|c| c.name()).collect();
                 format!(
                     "unknown scenario \"{s}\" (use one of: {})",
                     names.join(", ")
@@ -209,10 +212,7 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_cameras_parse() {
-        for s in (Scenario::ALL.into_iter())
-            .chain(Scenario::CROWDS)
-            .chain(Scenario::REAL)
-        {
+        for s in Scenario::every() {
             assert_eq!(s.name().parse::<Scenario>(), Ok(s));
             let cfg = crate::config::Config::from_toml(&s.camera_toml(), s.name()).unwrap();
             assert_eq!((cfg.camera.width, cfg.camera.height), (640, 480));

@@ -514,9 +514,10 @@ impl Tracker {
         t.fitted = 0;
         t.hidden = false;
         t.feet.reset();
-        let size = init::person_size_2d(&obs) * obs.raw_scale();
+        let torso = init::person_size_2d(&obs);
+        let size = torso * obs.raw_scale();
         // Too soon to tell a foot's contact: either may touch.
-        t.feet.update(self.clock, &obs, init::person_size_2d(&obs));
+        t.feet.update(self.clock, &obs, torso);
         refine_height(&self.cam, cfg, t, &obs, [true; 2]);
         let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
         let prob = Problem {

@@ -184,6 +184,15 @@ impl std::ops::AddAssign for Tally {
     }
 }
 
+impl std::iter::Sum for Tally {
+    fn sum<I: Iterator<Item = Tally>>(it: I) -> Tally {
+        it.fold(Tally::default(), |mut all, t| {
+            all += t;
+            all
+        })
+    }
+}
+
 impl Tally {
     pub fn recall(&self) -> f64 {
         self.found as f64 / self.people.max(1) as f64
