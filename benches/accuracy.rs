@@ -164,17 +164,21 @@ fn real(extra: &str, seeds: u64, scenes: &[Scenario]) {
         joints.entry(*part).or_default().merge(p);
     }
     println!("\nPer joint, root-aligned mm (noisy detections, all motions)");
+    joint_table("part", joints.iter().map(|(part, p)| (part.name(), p)));
+}
+
+/// Each pool's mean error per body joint, a row each.
+fn joint_table<'a>(first: &str, rows: impl Iterator<Item = (&'a str, &'a Pool)>) {
     let names: Vec<String> = BODY_JOINTS.iter().map(|&k| short(NAMES[k])).collect();
     println!(
-        "{:<9} {}",
-        "part",
+        "{first:<11} {}",
         names.iter().map(|n| format!("{n:>7}")).collect::<String>()
     );
-    for (part, p) in &joints {
+    for (name, p) in rows {
         let v: String = (p.joints.iter())
             .map(|s| format!("{:>7.0}", s / p.matched as f64))
             .collect();
-        println!("{:<9} {v}", part.name());
+        println!("{name:<11} {v}");
     }
 }
 
@@ -249,12 +253,22 @@ fn scripted(extra: &str, seeds: u64) {
         ),
     ];
     header("scenario", "variant");
+    let mut joints: Vec<(&str, Pool)> = Vec::new();
     for scenario in Scenario::ALL {
         for (name, variant) in variants {
             let (rows, times) = runs(scenario, 1..=seeds, 1.0, &merge(variant, extra));
             row(scenario.name(), name, &rows, &times);
+            if variant.is_empty() {
+                let mut pool = Pool::default();
+                rows.iter()
+                    .flat_map(|r| &r.per_motion)
+                    .for_each(|m| pool.add(m));
+                joints.push((scenario.name(), pool));
+            }
         }
     }
+    println!("\nPer joint, root-aligned mm (full method)");
+    joint_table("scenario", joints.iter().map(|(n, p)| (*n, p)));
 }
 
 /// Joins two TOML snippets section by section; keys of `b` override `a`'s.

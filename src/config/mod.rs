@@ -263,6 +263,9 @@ pub struct FitConfig {
     pub w_pose: f64,
     /// Weight of the foot-contact term (used when the floor plane is known).
     pub w_floor: f64,
+    /// Weight of the learned pose prior (`data/pose_prior.tsv`, see
+    /// `fit::prior`); 0 = off.
+    pub w_prior: f64,
     /// "gauss-newton" (default) or "gradient" (the paper's plain gradient ascent).
     pub solver: String,
 }
@@ -280,6 +283,7 @@ impl Default for FitConfig {
             w_accel: 0.03,
             w_pose: 3.0,
             w_floor: 0.3,
+            w_prior: 0.05,
             solver: "gauss-newton".into(),
         }
     }
@@ -525,6 +529,7 @@ impl Config {
             ("fit.w_accel", f.w_accel),
             ("fit.w_pose", f.w_pose),
             ("fit.w_floor", f.w_floor),
+            ("fit.w_prior", f.w_prior),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 p.push(format!("{k} = {v} must be a finite number >= 0"));
@@ -699,6 +704,20 @@ mod tests {
         }
         let text = format!("{MIN}[tracking]\nocclusion_s = 0.0\n");
         assert!(Config::from_toml(&text, "t.toml").is_ok(), "0 turns it off");
+    }
+
+    #[test]
+    fn the_learned_prior_is_on_by_default_and_its_weight_checked() {
+        let c = Config::from_toml(MIN, "t.toml").unwrap();
+        assert_eq!(c.fit.w_prior, 0.05);
+        let text = format!("{MIN}[fit]\nw_prior = -0.1\n");
+        let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
+        assert!(
+            e.contains("fit.w_prior = -0.1 must be a finite number >= 0"),
+            "{e}"
+        );
+        let off = format!("{MIN}[fit]\nw_prior = 0\n");
+        assert_eq!(Config::from_toml(&off, "t.toml").unwrap().fit.w_prior, 0.0);
     }
 
     #[test]

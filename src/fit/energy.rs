@@ -15,6 +15,7 @@
 //! sigma^2 per keypoint. `q_pred` is the constant-velocity prediction
 //! 2 q[t-1] - q[t-2], so (q - q_pred) is the parameters' acceleration.
 
+use super::prior::{self, Mixture};
 use crate::body::skeleton::{dof, LIMITS};
 use crate::body::{Pose, Skeleton, NUM_DOFS};
 use crate::camera::{Camera, Floor};
@@ -106,6 +107,8 @@ pub struct Weights {
     pub w_accel: f64,
     pub w_pose: f64,
     pub w_floor: f64,
+    /// The learned prior's weight (`prior::Mixture::learned`); 0 = off.
+    pub w_prior: f64,
 }
 
 /// Neutral shoulder abduction: relaxed arms hang about 9 degrees away from
@@ -210,7 +213,20 @@ impl Problem<'_> {
         if let Some((r, _, _)) = self.floor_residual(pose) {
             e += self.w.w_floor * (FLOOR_SCALE * r).powi(2);
         }
-        e + self.prior_energy(q)
+        e + self.prior_energy(q) + self.learned_energy(q)
+    }
+
+    /// The learned prior's cost at `q`: its best component and the cost
+    /// (times the weight); None while the prior is off.
+    fn learned(&self, q: &[f64; NUM_DOFS]) -> Option<(usize, f64)> {
+        (self.w.w_prior > 0.0).then(|| {
+            let (k, e) = Mixture::learned().best(&prior::angles(q));
+            (k, self.w.w_prior * e)
+        })
+    }
+
+    fn learned_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
+        self.learned(q).map_or(0.0, |(_, e)| e)
     }
 
     /// Keypoint `k`'s reprojection residual in raw pixels, from the model's
@@ -345,6 +361,21 @@ impl Problem<'_> {
                 g[d] += k * r;
             }
         }
+        // The learned prior, w (0.5 d' P d + c) at the best component:
+        // gradient w P d, Hessian w P (halved, as everything here).
+        if let Some((k, _)) = self.learned(q) {
+            let mix = Mixture::learned();
+            let p = mix.precision(k);
+            let d = prior::angles(q) - mix.components[k].mean;
+            let pd = p * d;
+            let w = 0.5 * self.w.w_prior;
+            for i in 0..prior::DIM {
+                g[prior::FIRST + i] += w * pd[i];
+                for j in 0..prior::DIM {
+                    h[(prior::FIRST + i, prior::FIRST + j)] += w * p[(i, j)];
+                }
+            }
+        }
         // The common mode's residual has the Jacobian HIP_COMMON on both hips.
         let (w, r) = (self.w.w_pose, Self::hip_common(q));
         let p = HIP_COMMON_PRIOR;
@@ -413,6 +444,7 @@ mod tests {
                 w_accel: 0.05,
                 w_pose: 0.01,
                 w_floor: 0.3,
+                w_prior: 0.05,
             },
             floor: Some(Ground {
                 floor: Floor::from_mounting(1.5, 10.0, 0.0),

@@ -230,6 +230,7 @@ mod tests {
             w_accel: 0.05,
             w_pose: 0.001,
             w_floor: 0.0,
+            w_prior: 0.0,
         };
         Problem {
             skel,
