@@ -1,4 +1,4 @@
-//! The accuracy benchmark. `cargo bench --bench accuracy [-- scripted|real]`.
+//! The accuracy benchmark. `cargo bench --bench accuracy [-- scripted|real|moves|tune]`.
 //!
 //! - scripted: every scripted scenario through the full method, the
 //!   paper's two ablations (no skeleton personalisation, no initial
@@ -6,9 +6,14 @@
 //! - real: the scenes of real motion capture, their tuning part (seeds 1..)
 //!   and their held-out part (other clips, cameras, stage; seeds 101..),
 //!   with and without detector noise, then the errors of each motion class
-//!   and each joint in both parts.
+//!   and each joint in both parts;
+//! - moves: the scripted moves the clips lack (sitting, kicking, crouching,
+//!   turning) and the car cabin, both parts as the real ones, with the
+//!   upper body's figures (head and arms at the shoulder centre, the
+//!   shoulder centre's error) that matter where the legs are never seen.
 //!
-//! `-- tune` runs the real scenes' tuning part alone, for tuning runs.
+//! `-- tune` runs the tuning part of the real scenes, the moves and the
+//! cabin alone, for tuning runs.
 //! MOCAPD_BENCH_EXTRA appends TOML to every config (for tuning runs: tune
 //! on the scripted scenes and the tuning part, never on the held-out one);
 //! MOCAPD_BENCH_SEEDS sets how many seeds each row averages (default 6:
@@ -40,22 +45,36 @@ fn main() {
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
-    const PARTS: [&str; 3] = ["scripted", "real", "tune"];
+    const PARTS: [&str; 4] = ["scripted", "real", "moves", "tune"];
     if let Some(bad) = only.iter().find(|o| !PARTS.contains(&o.as_str())) {
-        eprintln!("accuracy: unknown part \"{bad}\" (use scripted, real or tune)");
+        eprintln!("accuracy: unknown part \"{bad}\" (use scripted, real, moves or tune)");
         std::process::exit(64);
     }
     let wants = |part: &str| only.is_empty() || only.iter().any(|o| o == part);
+    let tune = only.iter().any(|o| o == "tune");
+    let tuning = |all: &[Scenario]| -> Vec<Scenario> {
+        let part = |s: &&Scenario| !tune || s.part() == Some(Part::Tune);
+        all.iter().filter(part).copied().collect()
+    };
     if wants("scripted") {
         scripted(&extra, seeds);
     }
-    if wants("real") {
-        real(&extra, seeds, &Scenario::REAL);
-    } else if only.iter().any(|o| o == "tune") {
-        let scenes: Vec<Scenario> = (Scenario::REAL.into_iter())
-            .filter(|s| s.part() == Some(Part::Tune))
-            .collect();
-        real(&extra, seeds, &scenes);
+    if wants("real") || tune {
+        let scenes = if wants("real") {
+            Scenario::REAL.to_vec()
+        } else {
+            tuning(&Scenario::REAL)
+        };
+        parts("Real motion (CMU clips)", &extra, seeds, &scenes);
+    }
+    if wants("moves") || tune {
+        let all = &Scenario::MOVES;
+        let scenes = if wants("moves") {
+            all.to_vec()
+        } else {
+            tuning(all)
+        };
+        parts("Scripted moves and the cabin", &extra, seeds, &scenes);
     }
 }
 
@@ -112,9 +131,10 @@ fn runs(
     (rows, times)
 }
 
-/// The scenes of real motion, both parts: a row a scene and noise level,
-/// then per motion class and per joint, pooled over scenes and seeds.
-fn real(extra: &str, seeds: u64, scenes: &[Scenario]) {
+/// Scenes of a tuning and a held-out part: a row a scene and noise level,
+/// then per motion class and per joint, pooled over scenes and seeds; for
+/// seated scenes the upper body's figures too.
+fn parts(title: &str, extra: &str, seeds: u64, scenes: &[Scenario]) {
     let held = scenes.iter().any(|s| s.part() == Some(Part::Held));
     let parts = match held {
         true => format!(
@@ -123,12 +143,12 @@ fn real(extra: &str, seeds: u64, scenes: &[Scenario]) {
         ),
         false => format!("tuning part alone, seeds 1..={seeds}"),
     };
-    println!("\nReal motion (CMU clips); {parts}");
+    println!("\n{title}; {parts}");
     header("scene", "detections");
     // (part, motion) -> (persons in view, matched, sums of matched-weighted metrics)
     let mut pooled: BTreeMap<(Part, String), Pool> = BTreeMap::new();
     for &scenario in scenes {
-        let part = scenario.part().expect("a real scene has a part");
+        let part = scenario.part().expect("the scene has a part");
         let first = if part == Part::Tune { 1 } else { 101 };
         for (label, noise) in [("noisy (default)", 1.0), ("exact keypoints", 0.0)] {
             let (rows, times) = runs(scenario, first..first + seeds, noise, extra);
@@ -176,6 +196,29 @@ fn real(extra: &str, seeds: u64, scenes: &[Scenario]) {
             .collect();
         println!("{:<9} {v}", part.name());
     }
+    if !scenes.iter().any(|s| s.seated()) {
+        return;
+    }
+    println!(
+        "\nUpper body: head and arms aligned at the shoulder centre, the shoulder centre's error\n\
+         (noisy detections, pooled over scenes and seeds)"
+    );
+    println!(
+        "{:<11} {:<9} {:>7} {:>6} {:>7} {:>7} {:>6}",
+        "motion", "part", "persons", "recall", "upper", "shou m", "shou%"
+    );
+    for ((part, motion), p) in &pooled {
+        let u = p.upper.map(|s| s / p.matched as f64);
+        println!(
+            "{motion:<11} {:<9} {:>7} {:>6.3} {:>7.1} {:>7.3} {:>6.2}",
+            part.name(),
+            p.persons,
+            p.matched as f64 / p.persons as f64,
+            u[0],
+            u[1],
+            u[2],
+        );
+    }
 }
 
 /// Motion scores pooled over runs: persons, matched pairs, and the sums of
@@ -187,6 +230,8 @@ struct Pool {
     matched: usize,
     sums: [f64; 5],
     joints: [f64; 12],
+    /// Upper-body MPJPE, shoulder centre m and %.
+    upper: [f64; 3],
 }
 
 impl Pool {
@@ -206,6 +251,8 @@ impl Pool {
             self.sums.iter_mut().zip(v).for_each(|(s, x)| *s += w * x);
             let j = self.joints.iter_mut().zip(m.joint_err_mm);
             j.for_each(|(s, x)| *s += w * x);
+            let u = [m.upper_mpjpe_mm, m.shoulder_err_m, m.shoulder_err_pct];
+            self.upper.iter_mut().zip(u).for_each(|(s, x)| *s += w * x);
         }
     }
 
@@ -216,6 +263,10 @@ impl Pool {
         self.joints
             .iter_mut()
             .zip(o.joints)
+            .for_each(|(s, x)| *s += x);
+        self.upper
+            .iter_mut()
+            .zip(o.upper)
             .for_each(|(s, x)| *s += x);
     }
 

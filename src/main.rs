@@ -88,7 +88,8 @@ enum Command {
     /// Writes a synthetic benchmark scene: detections, ground truth, camera config.
     Sim {
         /// walk, distorted, crossing, crowd1..crowd6 (N people in view at once),
-        /// or real motion: street, kiosk, street-held, kiosk-held.
+        /// real motion: street, kiosk, street-held, kiosk-held; scripted
+        /// moves: moves, moves-held; seated in a car: cabin, cabin-held.
         #[arg(long, default_value = "walk")]
         scenario: String,
         #[arg(long, default_value_t = 1)]
@@ -287,7 +288,7 @@ fn sim(
     let scenario: mocapd::sim::Scenario = scenario.parse().map_err(|_| {
         Error::Usage(format!(
             "--scenario {scenario}: use walk, distorted, crossing, crowd1..crowd6, \
-             street, kiosk, street-held or kiosk-held"
+             street, kiosk, street-held, kiosk-held, moves, moves-held, cabin or cabin-held"
         ))
     })?;
     if !(noise.is_finite() && (0.0..=10.0).contains(&noise)) {

@@ -3,7 +3,11 @@
 //! persons (2D body-joint distance, gated at half the person's 2D height) and
 //! every metric of [`Report`]: person count, recall/precision, root-aligned
 //! and Procrustes-aligned MPJPE, root and height errors, ID switches and
-//! acceleration error.
+//! acceleration error; and the upper body's own figures, for people whose
+//! lower body is never seen (a car's occupants): the MPJPE of the head and
+//! arms aligned at the shoulder centre, and that centre's error.
+//! Keypoints a scene's fixed occluders hide (`TruthPerson::hidden`) do not
+//! take part in matching: a prediction is matched on what could be seen.
 //!
 //! Means over an empty set are NaN (printed as "n/a"). Frames are aligned by
 //! index; if the two streams differ in length the common prefix is scored and
@@ -21,6 +25,17 @@ use std::collections::HashMap;
 use std::fmt;
 
 const J: usize = BODY_JOINTS.len();
+
+/// The upper body: the nose (the head), shoulders, elbows and wrists.
+pub const UPPER_BODY: [usize; 7] = [
+    coco::NOSE,
+    coco::LEFT_SHOULDER,
+    coco::RIGHT_SHOULDER,
+    coco::LEFT_ELBOW,
+    coco::RIGHT_ELBOW,
+    coco::LEFT_WRIST,
+    coco::RIGHT_WRIST,
+];
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
@@ -53,6 +68,12 @@ pub struct Report {
     /// The pose errors of each kind of motion in the scene (truth
     /// persons' `motion`), by name.
     pub per_motion: Vec<MotionScore>,
+    /// MPJPE over [`UPPER_BODY`] aligned at the shoulder centre, mm.
+    pub upper_mpjpe_mm: f64,
+    /// Absolute error of the shoulder centre, m, and as a percentage of
+    /// its truth depth.
+    pub shoulder_err_m: f64,
+    pub shoulder_err_pct: f64,
 }
 
 /// The pose errors of the persons doing one kind of motion.
@@ -68,6 +89,9 @@ pub struct MotionScore {
     pub root_err_pct: f64,
     pub height_err_m: f64,
     pub joint_err_mm: [f64; J],
+    pub upper_mpjpe_mm: f64,
+    pub shoulder_err_m: f64,
+    pub shoulder_err_pct: f64,
 }
 
 /// Error sums over matched pairs, and the persons they are of.
@@ -81,6 +105,9 @@ struct Sums {
     root_pct: f64,
     height: f64,
     joints: [f64; J],
+    upper: f64,
+    shoulder: f64,
+    shoulder_pct: f64,
 }
 
 impl Sums {
@@ -100,6 +127,14 @@ impl Sums {
         self.root += root_err;
         self.root_pct += root_err / t.root[2] * 100.0;
         self.height += (p.height_m - t.height_m).abs();
+        let (st, sp) = (mid_shoulder(&t.keypoints3d), mid_shoulder(&p.keypoints3d));
+        let upper = UPPER_BODY.iter().map(|&k| {
+            let (a, b) = (v3(&t.keypoints3d[k]) - st, v3(&p.keypoints3d[k]) - sp);
+            a.distance(b)
+        });
+        self.upper += upper.sum::<f64>() / UPPER_BODY.len() as f64 * 1000.0;
+        self.shoulder += sp.distance(st);
+        self.shoulder_pct += sp.distance(st) / st.z * 100.0;
     }
 
     fn score(&self, motion: &str) -> MotionScore {
@@ -115,6 +150,9 @@ impl Sums {
             root_err_pct: mean(self.root_pct, m),
             height_err_m: mean(self.height, m),
             joint_err_mm: self.joints.map(|v| mean(v, m)),
+            upper_mpjpe_mm: mean(self.upper, m),
+            shoulder_err_m: mean(self.shoulder, m),
+            shoulder_err_pct: mean(self.shoulder_pct, m),
         }
     }
 }
@@ -134,13 +172,19 @@ fn mid_hip(kp: &[[f64; 3]]) -> DVec3 {
     (v3(&kp[coco::LEFT_HIP]) + v3(&kp[coco::RIGHT_HIP])) * 0.5
 }
 
+/// Mid-shoulder of a COCO-17 set (well formed).
+fn mid_shoulder(kp: &[[f64; 3]]) -> DVec3 {
+    (v3(&kp[coco::LEFT_SHOULDER]) + v3(&kp[coco::RIGHT_SHOULDER])) * 0.5
+}
+
 fn mean_dist(a: &[DVec3; J], b: &[DVec3; J]) -> f64 {
     a.iter().zip(b).map(|(p, q)| p.distance(*q)).sum::<f64>() / J as f64
 }
 
 /// Matching cost of a truth person and a prediction: mean pixel distance of
-/// the projected body joints divided by the gate (half the truth 2D height);
-/// pairs costing more than 1 are not allowed.
+/// the projected body joints the camera could see (all if fewer than three)
+/// divided by the gate (half the truth 2D height); pairs costing more than
+/// 1 are not allowed.
 fn cost(cam: &Camera, t: &TruthPerson, p: &PosePerson) -> f64 {
     let (Some(tj), Some(pj)) = (joints(&t.keypoints3d), joints(&p.keypoints3d)) else {
         return f64::INFINITY;
@@ -154,11 +198,12 @@ fn cost(cam: &Camera, t: &TruthPerson, p: &PosePerson) -> f64 {
     if !(front(&tj) && front(&pj) && h2d > 0.0) {
         return f64::INFINITY;
     }
-    let px = tj
-        .iter()
-        .zip(&pj)
-        .map(|(a, b)| cam.project(*a).distance(cam.project(*b)));
-    px.sum::<f64>() / J as f64 / (0.5 * h2d)
+    let seen = |j: &usize| !t.hidden.contains(&BODY_JOINTS[*j]);
+    let all = (0..J).filter(seen).count() < 3;
+    let used = (0..J).filter(|j| all || seen(j));
+    let px = used.map(|j| cam.project(tj[j]).distance(cam.project(pj[j])));
+    let n = (0..J).filter(|j| all || seen(j)).count();
+    px.sum::<f64>() / n as f64 / (0.5 * h2d)
 }
 
 /// Mean joint error after the similarity transform (scale, rotation,
@@ -306,6 +351,9 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         accel_err: mean(accel_sum, accel_n),
         height_err_m: overall.height_err_m,
         per_motion: (by_motion.iter()).map(|(k, v)| v.score(k)).collect(),
+        upper_mpjpe_mm: overall.upper_mpjpe_mm,
+        shoulder_err_m: overall.shoulder_err_m,
+        shoulder_err_pct: overall.shoulder_err_pct,
     }
 }
 
@@ -330,6 +378,13 @@ impl fmt::Display for Report {
             .collect();
         writeln!(f, "{:w$}{}", "per joint mm", per_joint.join(", "))?;
         writeln!(f, "{:w$}{} mm", "PA-MPJPE", v(self.pa_mpjpe_mm, 1))?;
+        let (u, sh) = (v(self.upper_mpjpe_mm, 1), v(self.shoulder_err_m, 3));
+        let shp = v(self.shoulder_err_pct, 2);
+        writeln!(
+            f,
+            "{:w$}{u} mm (head and arms at the shoulder centre), shoulder centre {sh} m ({shp} % of depth)",
+            "upper body"
+        )?;
         let (e, pct) = (v(self.root_err_m, 3), v(self.root_err_pct, 2));
         writeln!(f, "{:w$}{e} m ({pct} % of depth)", "root error")?;
         writeln!(f, "{:w$}{}", "ID switches", self.id_switches)?;
@@ -376,6 +431,7 @@ mod tests {
                 keypoints3d,
                 in_view,
                 motion: ["walk", "dance"][id as usize - 1].into(),
+                hidden: Vec::new(),
             }
         };
         let frame = |f: u64| {
@@ -549,6 +605,48 @@ mod tests {
     }
 
     #[test]
+    fn the_upper_body_is_scored_at_the_shoulder_centre() {
+        let t = truth();
+        let d = DVec3::new(0.1, -0.05, 0.2);
+        let shift = |a: &mut [f64; 3]| *a = (v3(a) + d).to_array();
+        let r = score(&t, |_, p| {
+            p.keypoints3d.iter_mut().for_each(shift);
+            p.keypoints3d[coco::RIGHT_WRIST][2] += 0.014;
+            true
+        });
+        assert!(near(r.upper_mpjpe_mm, 14.0 / 7.0), "{r}");
+        assert!(near(r.shoulder_err_m, d.length()), "{r}");
+        let pct = (d.length() / t[0].persons[0].keypoints3d[5][2]) * 100.0;
+        assert!((r.shoulder_err_pct - pct).abs() < 2.0, "{r}");
+        // A shoulder 20 mm off moves the centre by 10 mm and every
+        // upper-body point with it, but for itself.
+        let r = score(&t, |_, p| {
+            p.keypoints3d[coco::LEFT_SHOULDER][0] += 0.020;
+            true
+        });
+        assert!(near(r.shoulder_err_m, 0.010), "{r}");
+        assert!(near(r.upper_mpjpe_mm, 10.0), "{r}");
+        assert!(r.per_motion.iter().all(|m| near(m.shoulder_err_m, 0.010)));
+    }
+
+    #[test]
+    fn hidden_joints_take_no_part_in_matching() {
+        // Legs 3 m off: unmatched, unless the truth's legs are hidden.
+        let legs_off = |_: usize, p: &mut PosePerson| {
+            (11..17).for_each(|k| p.keypoints3d[k][0] += 3.0);
+            true
+        };
+        assert_eq!(score(&truth(), legs_off).matched, 0);
+        let mut t = truth();
+        for p in t.iter_mut().flat_map(|f| f.persons.iter_mut()) {
+            p.hidden = (11..17).collect();
+        }
+        let r = score(&t, legs_off);
+        assert_eq!(r.matched, 20, "{r}");
+        assert!(r.upper_mpjpe_mm < 1e-9 && r.mpjpe_mm > 100.0, "{r}");
+    }
+
+    #[test]
     fn lengths_differ_and_display() {
         let t = truth();
         let r = score(&t[..6], |_, _| true);
@@ -574,6 +672,7 @@ mod tests {
             "PA-MPJPE",
             "ID switches",
             "accel error",
+            "upper body",
             "n/a",
         ] {
             assert!(text.contains(label), "{text}");

@@ -7,12 +7,16 @@
 //! `bvh` reads motion capture files, `mocap` turns a clip into COCO
 //! keypoints of a person of a given stature, `clips` holds the bundled
 //! clips (keypoint tracks, their classes, tuning and held-out parts), and
-//! `performer` places one in a scene (for scenes of real motion).
+//! `performer` places one in a scene (for scenes of real motion); `moves`
+//! scripts what the clips lack (sitting, kicking, crouching, turning on the
+//! spot) and `cabin` the car's occupants, seats and occluders.
 
 pub mod bvh;
+mod cabin;
 pub mod clips;
 pub mod eval;
 pub mod mocap;
+mod moves;
 pub mod performer;
 pub mod scene;
 mod scripts;
@@ -46,6 +50,16 @@ pub enum Scenario {
     /// m: striking, dancing behind the striker, bending and lifting. Held
     /// out as `Street`'s.
     Kiosk(Part),
+    /// 12 s of scripted moves the clips lack, 2.5 to 7 m away: sitting
+    /// down on a chair (working at a desk) and standing up, front kicks,
+    /// squats, stepping turns on the spot. Held out: other timings and
+    /// amplitudes, another camera, the stage mirrored.
+    Moves(Part),
+    /// 12 s in a car from the rear-view mirror through a 106 degree lens:
+    /// four seated occupants at 0.85 to 1.75 m (one getting in late),
+    /// their legs and hips hidden by the dashboard, laps and seats. Held
+    /// out: another car and lens, driven on the other side.
+    Cabin(Part),
 }
 
 impl Scenario {
@@ -58,13 +72,24 @@ impl Scenario {
         Scenario::Street(Part::Held),
         Scenario::Kiosk(Part::Held),
     ];
+    /// The scripted moves and the cabin, tuning part first.
+    pub const MOVES: [Scenario; 4] = [
+        Scenario::Moves(Part::Tune),
+        Scenario::Cabin(Part::Tune),
+        Scenario::Moves(Part::Held),
+        Scenario::Cabin(Part::Held),
+    ];
     /// Every scenario `mocapd sim` knows: the accuracy bench's, the
-    /// crowds, the real ones.
+    /// crowds, the real ones, the moves and the cabin.
     pub fn every() -> impl Iterator<Item = Scenario> + Clone {
         (Scenario::ALL.into_iter())
             .chain(Scenario::CROWDS)
             .chain(Scenario::REAL)
+            .chain(Scenario::MOVES)
     }
+
+    /// Length of a cabin scene, s.
+    const CABIN_S: f64 = 12.0;
 
     /// The largest crowd.
     pub const MAX_CROWD: u8 = 6;
@@ -89,14 +114,56 @@ impl Scenario {
             Scenario::Street(Part::Held) => "street-held",
             Scenario::Kiosk(Part::Tune) => "kiosk",
             Scenario::Kiosk(Part::Held) => "kiosk-held",
+            Scenario::Moves(Part::Tune) => "moves",
+            Scenario::Moves(Part::Held) => "moves-held",
+            Scenario::Cabin(Part::Tune) => "cabin",
+            Scenario::Cabin(Part::Held) => "cabin-held",
         }
     }
 
-    /// The benchmark part of a scene of real motion.
+    /// The benchmark part of a scene of real motion, the moves or the cabin.
     pub fn part(self) -> Option<Part> {
         match self {
-            Scenario::Street(p) | Scenario::Kiosk(p) => Some(p),
+            Scenario::Street(p) | Scenario::Kiosk(p) | Scenario::Moves(p) | Scenario::Cabin(p) => {
+                Some(p)
+            }
             _ => None,
+        }
+    }
+
+    /// Whether only the upper body is ever seen (the cabin's occupants).
+    pub fn seated(self) -> bool {
+        matches!(self, Scenario::Cabin(_))
+    }
+
+    /// The floor people are placed on when the camera config has none
+    /// (a car's: its config, like a real in-car one, has no floor plane).
+    pub(super) fn stage_floor(self) -> Option<crate::camera::Floor> {
+        match self {
+            Scenario::Cabin(p) => Some(cabin::mounting(p)),
+            _ => None,
+        }
+    }
+
+    /// What hides keypoints besides nearer people (the cabin's seats).
+    pub(super) fn occluders(self) -> Option<cabin::Occluders> {
+        match self {
+            Scenario::Cabin(p) => Some(cabin::Occluders::of(p)),
+            _ => None,
+        }
+    }
+
+    /// The scripted figures of the moves and cabin scenes, from their own
+    /// random streams of `seed` (the other scenes' draws do not move).
+    pub(super) fn figures(
+        self,
+        floor: &crate::camera::Floor,
+        seed: u64,
+    ) -> Vec<Box<dyn scene::Figure>> {
+        match self {
+            Scenario::Moves(p) => moves::cast(p, floor, seed),
+            Scenario::Cabin(p) => cabin::cast(p, seed),
+            _ => Vec::new(),
         }
     }
 
@@ -105,7 +172,8 @@ impl Scenario {
         match self {
             Scenario::Walk | Scenario::Distorted => 20.0,
             Scenario::Crossing | Scenario::Crowd(_) => 10.0,
-            Scenario::Street(_) | Scenario::Kiosk(_) => 12.0,
+            Scenario::Street(_) | Scenario::Kiosk(_) | Scenario::Moves(_) => 12.0,
+            Scenario::Cabin(_) => Scenario::CABIN_S,
         }
     }
 
@@ -115,7 +183,7 @@ impl Scenario {
             Scenario::Distorted => &scripts::DISTORTED,
             Scenario::Crossing => &scripts::CROSSING,
             Scenario::Crowd(n) => &scripts::CROWD[..crowd_size(n)],
-            Scenario::Street(_) | Scenario::Kiosk(_) => &[],
+            _ => &[],
         }
     }
 
@@ -146,6 +214,10 @@ impl Scenario {
     /// pitched 15 degrees; their held-out cameras differ: the street's
     /// lower, less pitched (5 degrees) and wider (f = 500), the kiosk's
     /// with stronger and decentred distortion, lower and less pitched.
+    /// `Moves`: 1.7 m high pitched 12 degrees, f = 560; held out 1.35 m,
+    /// 6 degrees, f = 480 with mild barrel distortion. `Cabin`: the mirror's
+    /// 106 degree lens (f = 350, strong barrel distortion) and no floor;
+    /// held out a 110 degree one, stronger and decentred.
     pub fn camera_toml(self) -> String {
         let opencv = |f: f64, k: &str| {
             format!(
@@ -169,6 +241,23 @@ impl Scenario {
                 opencv(330.0, "-0.32, 0.1, 0.0008, -0.0005, 0.0"),
                 (1.6, 10.0),
             ),
+            Scenario::Moves(Part::Tune) => ("fx = 560.0\nfy = 560.0\n".to_string(), (1.7, 12.0)),
+            Scenario::Moves(Part::Held) => {
+                (opencv(480.0, "-0.08, 0.01, 0.0, 0.0, 0.0"), (1.35, 6.0))
+            }
+            Scenario::Cabin(p) => {
+                let (lens, centre) = match p {
+                    Part::Tune => (opencv(350.0, "-0.3, 0.07, 0.0, 0.0, 0.0"), (320.0, 240.0)),
+                    Part::Held => (
+                        opencv(335.0, "-0.34, 0.085, 0.0007, -0.0005, 0.0"),
+                        (327.0, 236.0),
+                    ),
+                };
+                return format!(
+                    "[camera]\nwidth = 640\nheight = 480\n{lens}cx = {:?}\ncy = {:?}\n",
+                    centre.0, centre.1
+                );
+            }
         };
         format!(
             "[camera]\nwidth = 640\nheight = 480\n{lens}cx = 320.0\ncy = 240.0\n\
@@ -360,6 +449,42 @@ mod tests {
         assert!(x(&a) < 0.0 && x(&b) > 0.0, "mirrored: {} {}", x(&a), x(&b));
         let again = generate(Scenario::Street(Part::Tune), 2, 1.0);
         assert_eq!(again.detections, a.detections);
+    }
+
+    #[test]
+    fn moves_and_cabin_scenes_carry_their_classes_and_hold_out_their_draws() {
+        use std::collections::BTreeSet;
+        for sc in Scenario::MOVES {
+            let scene = generate(sc, 2, 1.0);
+            let persons = || scene.truth.iter().flat_map(|t| t.persons.iter());
+            let got: BTreeSet<&str> = persons().map(|p| p.motion.as_str()).collect();
+            let want: BTreeSet<&str> = match sc {
+                Scenario::Moves(_) => ["sit", "kick", "crouch", "turn"].into(),
+                _ => ["driver", "passenger"].into(),
+            };
+            assert_eq!(got, want, "{sc}");
+            assert_eq!(sc.seated(), matches!(sc, Scenario::Cabin(_)));
+            let depth = |p: &TruthPerson| DVec3::from_array(p.root).length();
+            let (near, far) = match sc {
+                Scenario::Moves(_) => (2.5, 7.5),
+                _ => (0.85, 1.8),
+            };
+            assert!(persons().all(|p| (near..far).contains(&depth(p))), "{sc}");
+            assert!(persons().filter(|p| p.in_view).count() * 10 > persons().count() * 9);
+            assert_eq!(generate(sc, 2, 1.0).detections, scene.detections);
+        }
+        // Held out: another camera, other draws, the stage mirrored.
+        for (tune, held) in [
+            (Scenario::Moves(Part::Tune), Scenario::Moves(Part::Held)),
+            (Scenario::Cabin(Part::Tune), Scenario::Cabin(Part::Held)),
+        ] {
+            let (a, b) = (generate(tune, 2, 0.0), generate(held, 2, 0.0));
+            assert_ne!(a.camera_toml, b.camera_toml);
+            let x = |s: &Scene| s.truth[0].persons[0].root[0];
+            assert!(x(&a) * x(&b) < 0.0, "{tune}: mirrored {} {}", x(&a), x(&b));
+            let h = |s: &Scene| s.truth[0].persons[0].height_m;
+            assert_ne!(h(&a), h(&b), "{tune}: other draws");
+        }
     }
 
     #[test]

@@ -53,6 +53,11 @@ pub struct TruthPerson {
     /// motion class of the real clips ("walk", "run", "dance", ...).
     #[serde(default = "scripted")]
     pub motion: String,
+    /// COCO indices of the keypoints the scene's fixed occluders (a car's
+    /// seats and dashboard) hide from the camera: the detector reports
+    /// none of them. Absent when nothing is hidden.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hidden: Vec<usize>,
 }
 
 fn scripted() -> String {
@@ -200,7 +205,19 @@ impl Actor {
 /// The longest piece of a clip a performer plays before steering again, s.
 const PIECE_S: f64 = 2.5;
 
-/// Someone in a scene: scripted, or performing real motion.
+/// A person of the scripted moves (`moves`) or of the cabin (`cabin`),
+/// who owns their motion and placement.
+pub trait Figure {
+    /// The sites at `t` (called once per frame, in order), or None while
+    /// the person is not part of the scene.
+    fn step(&mut self, t: f64, floor: &Floor) -> Option<[DVec3; K]>;
+    fn stature(&self) -> f64;
+    /// The truth persons' motion class.
+    fn motion(&self) -> &'static str;
+}
+
+/// Someone in a scene: scripted, performing real motion, or a figure of
+/// the moves and cabin scenes.
 enum Person {
     Scripted(Box<Actor>),
     Performing {
@@ -208,6 +225,7 @@ enum Person {
         stature: f64,
         class: Class,
     },
+    Figure(Box<dyn Figure>),
 }
 
 impl Person {
@@ -249,6 +267,7 @@ impl Person {
         match self {
             Person::Scripted(a) => a.skel.dims.stature,
             Person::Performing { stature, .. } => *stature,
+            Person::Figure(f) => f.stature(),
         }
     }
 
@@ -256,6 +275,7 @@ impl Person {
         match self {
             Person::Scripted(_) => "scripted",
             Person::Performing { class, .. } => class.name(),
+            Person::Figure(f) => f.motion(),
         }
     }
 
@@ -263,6 +283,7 @@ impl Person {
         match self {
             Person::Scripted(a) => a.step(t, floor),
             Person::Performing { performer, .. } => performer.sites(floor, t),
+            Person::Figure(f) => f.step(t, floor),
         }
     }
 }
@@ -292,26 +313,42 @@ struct Seen {
 
 impl Seen {
     fn new(cam: &Camera, sites: &[DVec3; K], root: DVec3) -> Seen {
-        let raw = sites.map(|p| visible(cam, p));
-        let n_in = raw.iter().flatten().count();
-        let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
-        for p in raw.iter().flatten() {
-            (lo, hi) = (lo.min(*p), hi.max(*p));
-        }
         let (mut top, mut bottom) = (f64::INFINITY, f64::NEG_INFINITY);
         for r in sites.iter().filter_map(|&p| lens(cam, p)) {
             (top, bottom) = (top.min(r.y), bottom.max(r.y));
         }
-        let h2d = (bottom - top).max(0.0);
-        let pad = DVec2::splat(0.04 * h2d);
-        Seen {
-            raw,
-            n_in,
-            in_view: visible(cam, root).is_some() && n_in >= 8,
+        let mut seen = Seen {
+            raw: sites.map(|p| visible(cam, p)),
+            n_in: 0,
+            in_view: false,
             depth: root.z,
-            h2d,
-            bbox: (lo - pad, hi + pad),
+            h2d: (bottom - top).max(0.0),
+            bbox: (DVec2::ZERO, DVec2::ZERO),
+        };
+        seen.count();
+        seen.in_view = visible(cam, root).is_some() && seen.n_in >= 8;
+        seen
+    }
+
+    /// Keypoints in the image and their box.
+    fn count(&mut self) {
+        self.n_in = self.raw.iter().flatten().count();
+        let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
+        for p in self.raw.iter().flatten() {
+            (lo, hi) = (lo.min(*p), hi.max(*p));
         }
+        let pad = DVec2::splat(0.04 * self.h2d);
+        self.bbox = (lo - pad, hi + pad);
+    }
+
+    /// The keypoints `hidden` (COCO indices) are not seen at all. The
+    /// person stays in view (to be counted) as one behind a nearer person
+    /// does; with fewer than five keypoints left they go undetected.
+    fn hide(&mut self, hidden: &[usize]) {
+        for &k in hidden {
+            self.raw[k] = None;
+        }
+        self.count();
     }
 }
 
@@ -408,7 +445,9 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
     };
     let camera_toml = scenario.camera_toml();
     let cam = camera_of(&camera_toml);
-    let floor = cam.floor.expect("scenario cameras have a floor");
+    // A cabin's camera config has no floor; its people sit in the car's.
+    let floor = (scenario.stage_floor().or(cam.floor)).expect("scenario stages have a floor");
+    let occluders = scenario.occluders();
     let mut body_rng = SmallRng::seed_from_u64(seed);
     let mut rng = SmallRng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let mut people: Vec<Person> = (scenario.scripts().iter())
@@ -420,6 +459,12 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
             people.push(p);
         }
     }
+    people.extend(
+        scenario
+            .figures(&floor, seed)
+            .into_iter()
+            .map(Person::Figure),
+    );
     let template = ghost_template();
     let image = ImageSize {
         width: cam.width,
@@ -435,7 +480,11 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
                 continue;
             };
             let root = coco::mid_hip(&sites);
-            let s = Seen::new(&cam, &sites, root);
+            let mut s = Seen::new(&cam, &sites, root);
+            let hidden = occluders.as_ref().map_or(Vec::new(), |o| o.hidden(&sites));
+            if !hidden.is_empty() {
+                s.hide(&hidden);
+            }
             persons.push(TruthPerson {
                 gt_id: i as u32 + 1,
                 height_m: person.stature(),
@@ -443,6 +492,7 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
                 keypoints3d: sites.iter().map(|p| p.to_array()).collect(),
                 in_view: s.in_view,
                 motion: person.motion().into(),
+                hidden,
             });
             seen.push(s);
         }
@@ -450,7 +500,13 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
         order.sort_by(|&i, &j| seen[i].depth.total_cmp(&seen[j].depth));
         let mut dets = Vec::with_capacity(order.len() + 1);
         for (r, &i) in order.iter().enumerate() {
-            let nearer: Vec<_> = order[..r].iter().map(|&j| seen[j].bbox).collect();
+            // In a cabin the seats stand between people (cabin.rs).
+            let before = if occluders.is_some() {
+                &[][..]
+            } else {
+                &order[..r]
+            };
+            let nearer: Vec<_> = before.iter().map(|&j| seen[j].bbox).collect();
             dets.push(detect(&mut rng, &cam, &seen[i], &nearer, noise));
         }
         if rng.random::<f64>() < 0.08 * noise {
