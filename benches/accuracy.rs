@@ -33,6 +33,9 @@ macro_rules! paper_optimiser {
 }
 const PAPER_OPTIMISER: &str = paper_optimiser!();
 
+/// The `[tracking]` keys of configs/in-car-can.toml (occupants seen chest-up).
+const IN_CAR: &str = "[tracking]\nmax_persons = 5\nbirth_score = 0.3\ndeath_s = 1.0\n";
+
 fn main() {
     let extra = std::env::var("MOCAPD_BENCH_EXTRA")
         .unwrap_or_default()
@@ -160,6 +163,12 @@ fn parts(title: &str, extra: &str, seeds: u64, scenes: &[Scenario]) {
                 let key = (part, m.motion.clone());
                 pooled.entry(key).or_default().add(m);
             }
+        }
+        if scenario.seated() {
+            // What configs/in-car-can.toml tells a cabin user to set.
+            let toml = merge(IN_CAR, extra);
+            let (rows, times) = runs(scenario, first..first + seeds, 1.0, &toml);
+            row(scenario.name(), "noisy, in-car cfg", &rows, &times);
         }
     }
     println!("\nPer motion class (noisy detections, pooled over scenes and seeds)");
