@@ -781,14 +781,9 @@ mod tests {
     fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
         use crate::formats::PoseFrame;
         use crate::sim::{evaluate, Part};
-        // With the learned pose prior off: it moves the hidden dancer's
-        // fits enough that seed 2 loses them for a while (count 0.92, four
-        // switches; the kiosk over six seeds 0.975 -> 0.956), a regression
-        // the accuracy bench shows and issue 10 has still to mend. This
-        // test holds the occlusion handling itself.
         let run = |seed: u64, extra: &str| {
             let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
-            let text = format!("{}\n[fit]\nw_prior = 0.0\n{extra}", scene.camera_toml);
+            let text = format!("{}\n{extra}", scene.camera_toml);
             let cfg = Config::from_toml(&text, "scene").unwrap();
             let mut stage = crate::stage::Stage::new(&cfg);
             let poses: Vec<PoseFrame> = (scene.detections.iter())
