@@ -7,8 +7,10 @@
 //! swapped), our skeleton of each body is fitted to every second frame in
 //! 3D (`fit::ik`, warm-started from the frame before), and a mixture of
 //! eight full-covariance Gaussians (as SMPLify learned from CMU) is learned
-//! over the joint angles (`fit::learn`). The held-out clips are never read
-//! here but for one line of the report: how likely the prior finds them.
+//! over the joint angles (`fit::learn`). The held-out clips are never
+//! learned from; they are only reported (the skeleton's reach per class,
+//! and how likely the prior finds them, also written into the file's
+//! comments).
 
 use glam::{DMat3, DVec3};
 use mocapd::body::{BodyDims, Skeleton, NUM_DOFS};

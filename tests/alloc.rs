@@ -101,7 +101,18 @@ fn frame(cam: &Camera, n: usize) -> Vec<DetPerson> {
 
 #[test]
 fn tracker_step_does_not_allocate_after_warm_up() {
-    let cfg = Config::from_toml(CONFIG, "alloc.toml").unwrap();
+    two_people_tracked_without_allocating(CONFIG);
+}
+
+/// The same with the learned pose prior on (its file is parsed once, in
+/// the warm-up).
+#[test]
+fn the_learned_prior_does_not_allocate_either() {
+    two_people_tracked_without_allocating(&format!("{CONFIG}\n[fit]\nw_prior = 0.05\n"));
+}
+
+fn two_people_tracked_without_allocating(config: &str) {
+    let cfg = Config::from_toml(config, "alloc.toml").unwrap();
     let cam = Camera::from_config(&cfg.camera);
     let frames: Vec<Vec<DetPerson>> = (0..120).map(|n| frame(&cam, n)).collect();
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());

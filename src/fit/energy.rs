@@ -8,6 +8,8 @@
 //!      + w_P (p_H * (hip_flex_L + hip_flex_R))^2                        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
 //!        the lower of the feet that may touch, none in a run's flight)
+//!      + w_R (0.5 |a(q) - mu_k|^2_{P_k} + c_k - min_j c_j)             (learned prior:
+//!        the best component k of `prior::Mixture::learned`, over the angles a(q))
 //!
 //! Maximising the paper's E_fit - w_L E_L - w_A E_A is minimising this. The
 //! Gaussian-kernel term is the Welsch robust loss; its Gauss-Newton form is
@@ -155,7 +157,8 @@ fn accel_scale(d: usize) -> f64 {
     }
 }
 
-fn violation(d: usize, v: f64) -> f64 {
+/// How far `v` lies outside DOF `d`'s limits (0 inside).
+pub(crate) fn violation(d: usize, v: f64) -> f64 {
     let (lo, hi) = LIMITS[d];
     if v < lo {
         v - lo

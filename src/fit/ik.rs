@@ -11,8 +11,8 @@
 //! hand-made prior is: the pelvis's lean, then the trunk, then the limbs,
 //! so angles learned from it are the ones the fit would choose.
 
-use super::energy::{Mat, Vector};
-use crate::body::skeleton::{dof, LIMITS};
+use super::energy::{violation, Mat, Vector};
+use crate::body::skeleton::dof;
 use crate::body::{Pose, Skeleton, NUM_DOFS};
 use crate::coco::NUM_KEYPOINTS;
 use glam::DVec3;
@@ -112,17 +112,12 @@ pub fn solve(
     }
 }
 
-fn excess(d: usize, v: f64) -> f64 {
-    let (lo, hi) = LIMITS[d];
-    v - v.clamp(lo, hi)
-}
-
 fn cost(skel: &Skeleton, target: &[DVec3; NUM_KEYPOINTS], q: &[f64; NUM_DOFS], pose: &Pose) -> f64 {
     let fit: f64 = (0..NUM_KEYPOINTS)
         .map(|k| skel.site(pose, k).distance_squared(target[k]))
         .sum();
     let prior: f64 = (0..NUM_DOFS)
-        .map(|d| (pull(d) * q[d]).powi(2) + (LIMIT * excess(d, q[d])).powi(2))
+        .map(|d| (pull(d) * q[d]).powi(2) + (LIMIT * violation(d, q[d])).powi(2))
         .sum();
     fit + prior
 }
@@ -155,7 +150,7 @@ fn normal_equations(
     }
     for d in 0..NUM_DOFS {
         let p = pull(d);
-        let x = excess(d, q[d]);
+        let x = violation(d, q[d]);
         let l = if x != 0.0 { LIMIT * LIMIT } else { 0.0 };
         h[(d, d)] += p * p + l;
         g[d] += p * p * q[d] + l * x;

@@ -5,8 +5,9 @@
 //! then EM with full covariances, each regularised by `reg` on its
 //! diagonal (a floor on every angle's spread, so a component cannot
 //! collapse onto a few nearly equal frames). A component left with fewer
-//! samples than it has parameters' worth is started again at the sample
-//! the mixture explains worst. Deterministic for a seed.
+//! than DIM + 1 samples' worth of responsibility (too few for a
+//! non-singular covariance) is started again at the sample the mixture
+//! explains worst (each restart at another one). Deterministic for a seed.
 
 use super::prior::{Angles, Component, Cov, Mixture, DIM};
 use rand::rngs::SmallRng;
@@ -21,14 +22,18 @@ pub fn learn(samples: &[Angles], k: usize, iterations: u32, reg: f64, seed: u64)
     let mut rng = SmallRng::seed_from_u64(seed);
     let means = kmeans(samples, k, &mut rng);
     let mut resp = vec![0.0; samples.len() * k];
+    // How well the model explains each sample (here: minus the squared
+    // distance to the nearest mean; then the log-density).
+    let mut fit = vec![0.0; samples.len()];
     for (n, x) in samples.iter().enumerate() {
         let near = nearest(&means, x);
         resp[n * k + near] = 1.0;
+        fit[n] = -(x - means[near]).norm_squared();
     }
-    let mut mix = maximise(samples, &resp, k, reg);
+    let mut mix = maximise(samples, &resp, &fit, k, reg);
     for _ in 0..iterations {
-        expect(&mix, samples, &mut resp);
-        mix = maximise(samples, &resp, k, reg);
+        expect(&mix, samples, &mut resp, &mut fit);
+        mix = maximise(samples, &resp, &fit, k, reg);
     }
     mix
 }
@@ -57,12 +62,18 @@ fn kmeans(samples: &[Angles], k: usize, rng: &mut SmallRng) -> Vec<Angles> {
         .collect();
     while means.len() < k {
         let total: f64 = d2.iter().sum();
+        assert!(
+            total > 0.0 && total.is_finite(),
+            "fewer distinct samples than components"
+        );
         let mut pick = rng.random_range(0.0..total);
+        // Only a sample away from every mean (d > 0) takes pick below 0.
         let i = (d2.iter().position(|&d| {
             pick -= d;
-            pick <= 0.0
+            pick < 0.0
         }))
-        .unwrap_or(samples.len() - 1);
+        .or_else(|| d2.iter().rposition(|&d| d > 0.0))
+        .expect("a sample away from the means");
         means.push(samples[i]);
         for (d, x) in d2.iter_mut().zip(samples) {
             *d = d.min((x - samples[i]).norm_squared());
@@ -84,35 +95,38 @@ fn kmeans(samples: &[Angles], k: usize, rng: &mut SmallRng) -> Vec<Angles> {
     means
 }
 
-/// Responsibilities of every component for every sample (rows of `k`).
-fn expect(mix: &Mixture, samples: &[Angles], resp: &mut [f64]) {
+/// Responsibilities of every component for every sample (rows of `k`),
+/// and each sample's log-density (less the constant common to all).
+fn expect(mix: &Mixture, samples: &[Angles], resp: &mut [f64], fit: &mut [f64]) {
     let k = mix.components.len();
-    for (x, r) in samples.iter().zip(resp.chunks_mut(k)) {
+    for ((x, r), f) in samples.iter().zip(resp.chunks_mut(k)).zip(fit.iter_mut()) {
         for (c, v) in mix.components.iter().zip(r.iter_mut()) {
             *v = -c.cost(x);
         }
         let top = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let sum: f64 = r.iter().map(|v| (v - top).exp()).sum();
         r.iter_mut().for_each(|v| *v = (*v - top).exp() / sum);
+        *f = top + sum.ln();
     }
 }
 
-fn maximise(samples: &[Angles], resp: &[f64], k: usize, reg: f64) -> Mixture {
+fn maximise(samples: &[Angles], resp: &[f64], fit: &[f64], k: usize, reg: f64) -> Mixture {
     let n = samples.len() as f64;
     let mut comps = Vec::with_capacity(k);
+    let mut restarted: Vec<usize> = Vec::new();
     for j in 0..k {
         let r = |i: usize| resp[i * k + j];
         let mut nk: f64 = (0..samples.len()).map(r).sum();
         let mut mean = Angles::zeros();
         let mut cov = Cov::zeros();
         if nk < (DIM + 1) as f64 {
-            // Starved: restart at the worst-explained sample, spread as all.
+            // Starved: restart at the worst-explained sample not taken by
+            // another restart, spread as all.
             let worst = (0..samples.len())
-                .min_by(|&a, &b| {
-                    let top = |i: usize| (0..k).map(|j| resp[i * k + j]).fold(0.0, f64::max);
-                    top(a).total_cmp(&top(b))
-                })
+                .filter(|i| !restarted.contains(i))
+                .min_by(|&a, &b| fit[a].total_cmp(&fit[b]))
                 .unwrap_or(0);
+            restarted.push(worst);
             mean = samples[worst];
             for x in samples {
                 let d = x - mean;

@@ -204,7 +204,10 @@ impl Mixture {
             .map(|(i, l)| (i + 1, l.trim()))
             .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
         let mut last = 0;
-        let mut next = |key: &str, n: usize| -> Result<(usize, Vec<f64>), PriorError> {
+        let mut read = |lines: &mut dyn Iterator<Item = (usize, &str)>,
+                        key: &str,
+                        n: usize|
+         -> Result<(usize, Vec<f64>), PriorError> {
             let (line, l) = lines.next().ok_or_else(|| PriorError {
                 line: last + 1,
                 what: format!("ends where a \"{key}\" line should be"),
@@ -225,6 +228,7 @@ impl Mixture {
             }
             Ok((line, v))
         };
+        let mut next = |key: &str, n: usize| read(&mut lines, key, n);
         let (line, dofs) = next("dofs", 1)?;
         if dofs[0] != DIM as f64 {
             return Err(PriorError {
@@ -248,15 +252,39 @@ impl Mixture {
                 let (_, r) = next("cov", DIM)?;
                 cov.row_mut(i).copy_from_slice(&r);
             }
-            let c = Component::new(w[0], Angles::from_column_slice(&mean), cov);
-            components.push(c.ok_or_else(|| PriorError {
+            let err = |what: &str| PriorError {
                 line,
-                what:
-                    "a component needs a positive weight and a positive definite covariance".into(),
+                what: what.into(),
+            };
+            if (cov - cov.transpose()).abs().max() > 1e-9 * cov.abs().max() {
+                return Err(err("the component's covariance is not symmetric"));
+            }
+            let c = Component::new(w[0], Angles::from_column_slice(&mean), cov);
+            components.push(c.ok_or_else(|| {
+                err("a component needs a positive weight and a positive definite covariance")
             })?);
+        }
+        if let Some((line, l)) = lines.next() {
+            return Err(PriorError {
+                line,
+                what: format!("\"{l}\" after the last of {} components", k[0]),
+            });
+        }
+        let last = line_of_end(text);
+        let total: f64 = components.iter().map(|c| c.weight).sum();
+        if (total - 1.0).abs() > 1e-4 {
+            return Err(PriorError {
+                line: last,
+                what: format!("the weights sum to {total}, not 1"),
+            });
         }
         Ok(Mixture::new(components))
     }
+}
+
+/// The number of the file's last line.
+fn line_of_end(text: &str) -> usize {
+    text.lines().count()
 }
 
 #[cfg(test)]
@@ -311,11 +339,29 @@ mod tests {
         let bad = text.replacen("weight\t7", "weight\t-7", 1);
         let err = Mixture::parse(&bad).unwrap_err();
         assert!(err.to_string().contains("positive weight"), "{err}");
-        let nan = text.replacen("mean\t", "mean\tx\t", 1);
-        assert!(Mixture::parse(&nan)
+        let word = text.replacen("mean\t", "mean\tx\t", 1);
+        assert!(Mixture::parse(&word)
             .unwrap_err()
             .to_string()
             .contains("\"mean\""));
+        for v in ["NaN", "1e400"] {
+            let bad = text.replacen("mean\t0.000000e0", &format!("mean\t{v}"), 1);
+            assert_ne!(bad, text);
+            let e = Mixture::parse(&bad).unwrap_err().to_string();
+            assert!(e.contains("22 finite numbers"), "{v}: {e}");
+        }
+        let e = Mixture::parse(&format!("{text}weight\t1\n")).unwrap_err();
+        assert!(
+            e.to_string().contains("after the last of 2 components"),
+            "{e}"
+        );
+        let e = Mixture::parse(&text.replacen("weight\t3", "weight\t4", 1)).unwrap_err();
+        assert!(e.to_string().contains("the weights sum to 1.1"), "{e}");
+        // Component b's (3, 4) entry made unlike its (4, 3).
+        let i = text.rfind("5.000000e-2").unwrap();
+        let skew = format!("{}6.000000e-2{}", &text[..i], &text[i + 11..]);
+        let e = Mixture::parse(&skew).unwrap_err();
+        assert!(e.to_string().contains("not symmetric"), "{e}");
     }
 
     /// Angles of every 10th frame of a held-out clip, by inverse kinematics.
