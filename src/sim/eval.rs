@@ -167,14 +167,18 @@ fn joints(kp: &[[f64; 3]]) -> Option<[DVec3; J]> {
     ok.then(|| BODY_JOINTS.map(|k| v3(&kp[k])))
 }
 
-/// Mid-hip of a COCO-17 set (whose joints are known to be well formed).
-fn mid_hip(kp: &[[f64; 3]]) -> DVec3 {
-    (v3(&kp[coco::LEFT_HIP]) + v3(&kp[coco::RIGHT_HIP])) * 0.5
+/// The middle of keypoints `a` and `b` of a COCO-17 set (whose joints are
+/// known to be well formed).
+fn mid(kp: &[[f64; 3]], a: usize, b: usize) -> DVec3 {
+    (v3(&kp[a]) + v3(&kp[b])) * 0.5
 }
 
-/// Mid-shoulder of a COCO-17 set (well formed).
+fn mid_hip(kp: &[[f64; 3]]) -> DVec3 {
+    mid(kp, coco::LEFT_HIP, coco::RIGHT_HIP)
+}
+
 fn mid_shoulder(kp: &[[f64; 3]]) -> DVec3 {
-    (v3(&kp[coco::LEFT_SHOULDER]) + v3(&kp[coco::RIGHT_SHOULDER])) * 0.5
+    mid(kp, coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
 }
 
 fn mean_dist(a: &[DVec3; J], b: &[DVec3; J]) -> f64 {
@@ -200,10 +204,12 @@ fn cost(cam: &Camera, t: &TruthPerson, p: &PosePerson) -> f64 {
     }
     let seen = |j: &usize| !t.hidden.contains(&BODY_JOINTS[*j]);
     let all = (0..J).filter(seen).count() < 3;
-    let used = (0..J).filter(|j| all || seen(j));
-    let px = used.map(|j| cam.project(tj[j]).distance(cam.project(pj[j])));
-    let n = (0..J).filter(|j| all || seen(j)).count();
-    px.sum::<f64>() / n as f64 / (0.5 * h2d)
+    let (mut px, mut n) = (0.0, 0);
+    for j in (0..J).filter(|j| all || seen(j)) {
+        px += cam.project(tj[j]).distance(cam.project(pj[j]));
+        n += 1;
+    }
+    px / n as f64 / (0.5 * h2d)
 }
 
 /// Mean joint error after the similarity transform (scale, rotation,
