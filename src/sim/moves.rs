@@ -17,7 +17,7 @@
 //! legs put it with the ankles on the floor.
 
 use super::clips::Part;
-use super::scene::{place, Figure};
+use super::scene::{normal, place, Figure};
 use crate::body::skeleton::{dof, Skeleton, NUM_DOFS};
 use crate::body::BodyDims;
 use crate::camera::Floor;
@@ -455,10 +455,6 @@ impl Mover {
         let yaw = self.cue.yaw_deg.to_radians();
         angles(self.cue.mv, &self.style, t - self.cue.start, yaw)
     }
-}
-
-fn normal(rng: &mut SmallRng) -> f64 {
-    rng.sample(rand_distr::StandardNormal)
 }
 
 impl Figure for Mover {

@@ -84,7 +84,7 @@ fn camera_of(toml: &str) -> Camera {
     Camera::from_config(&cfg.camera)
 }
 
-fn normal(rng: &mut SmallRng) -> f64 {
+pub(super) fn normal(rng: &mut SmallRng) -> f64 {
     rng.sample(StandardNormal)
 }
 
