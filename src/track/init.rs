@@ -47,6 +47,51 @@ pub fn person_size_2d(obs: &Observation) -> f64 {
         .max(5.0)
 }
 
+/// The face's keypoints: nose, eyes, ears.
+const FACE: [usize; 5] = [
+    coco::NOSE,
+    coco::LEFT_EYE,
+    coco::RIGHT_EYE,
+    coco::LEFT_EAR,
+    coco::RIGHT_EAR,
+];
+
+/// The seen face pairs that size a head: those with an ear (0.09-0.15 m
+/// apart on the skeleton's face); eyes and nose are too close together for
+/// their pixel noise.
+fn head_pairs(obs: &Observation) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let seen = |k: usize| obs.conf[k] > 0.0;
+    (0..FACE.len())
+        .flat_map(|n| (n + 1..FACE.len()).map(move |m| (FACE[n], FACE[m])))
+        .filter(move |&(a, b)| seen(a) && seen(b) && coco::LEFT_EAR <= b)
+}
+
+/// The head's depth (m along the optical axis) from the seen face keypoints,
+/// and their mean (ideal pixels). Each [`head_pairs`] pair bounds the depth
+/// from above, f * D / d with D its distance on the skeleton's face (a
+/// turned head only shortens a pair in the image); the tightest bound is
+/// taken. For people seen with one shoulder or none (rear passengers
+/// behind headrests). None without such a pair.
+pub fn head_depth(cam: &Camera, skel: &Skeleton, obs: &Observation) -> Option<(f64, DVec2)> {
+    let mut pose = crate::body::Pose::default();
+    skel.forward(&[0.0; NUM_DOFS], &mut pose);
+    let f = 0.5 * (cam.fx + cam.fy);
+    let z = head_pairs(obs)
+        .map(|(a, b)| {
+            let model = skel.site(&pose, a).distance(skel.site(&pose, b));
+            f * model / obs.uv[a].distance(obs.uv[b]).max(1.0)
+        })
+        .reduce(f64::min)?;
+    Some((z, mean_seen(obs, &FACE)?))
+}
+
+/// A head that can be sized ([`head_depth`]) and a shoulder: enough to
+/// start a person seen over a seat back.
+pub fn head_and_shoulder_seen(obs: &Observation) -> bool {
+    let shoulder = obs.conf[coco::LEFT_SHOULDER] > 0.0 || obs.conf[coco::RIGHT_SHOULDER] > 0.0;
+    shoulder && head_pairs(obs).next().is_some()
+}
+
 /// Number of keypoints seen.
 pub fn seen(obs: &Observation) -> usize {
     obs.conf.iter().filter(|&&c| c > 0.0).count()
@@ -158,6 +203,16 @@ pub fn initial_pose(
             let down = skel.base * DVec3::Y;
             ray * (z / ray.z) + down * skel.dims.torso
         }
+        // A head over a seat back: depth from the face's size, the root
+        // the eyes' height above the shoulders and a torso below the face.
+        (true, None, None) => match head_depth(cam, skel, obs) {
+            Some((z, face)) => {
+                let ray = cam.ray(face);
+                let down = skel.base * DVec3::Y;
+                ray * (z / ray.z) + down * (skel.dims.eye_above_shoulder + skel.dims.torso)
+            }
+            None => DVec3::new(0.0, 0.0, 3.0),
+        },
         _ => DVec3::new(0.0, 0.0, 3.0),
     };
     q[dof::TX] = root.x;
@@ -316,6 +371,42 @@ mod tests {
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
         let root_err = DVec3::new(q0[0] - q[0], q0[1] - q[1], q0[2] - q[2]).length();
         assert!(root_err < 0.25, "root off by {root_err} m");
+    }
+
+    #[test]
+    fn a_head_over_a_seat_back_is_placed_from_the_face_size() {
+        let (cam, _, skel, obs, q) = scene(1.75);
+        // Face and the left shoulder seen, as over a headrest.
+        let mut over = obs;
+        for k in coco::RIGHT_SHOULDER..NUM_KEYPOINTS {
+            over.conf[k] = 0.0;
+        }
+        assert!(head_and_shoulder_seen(&over) && !shoulders_seen(&over));
+        let q0 = initial_pose(&cam, &skel, &over, true);
+        let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
+        assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
+        let root_err = DVec3::new(q0[0] - q[0], q0[1] - q[1], q0[2] - q[2]).length();
+        assert!(root_err < 0.25, "root off by {root_err} m");
+        // A head turned away (a passenger looking out of the window)
+        // shortens the ear pair; the other pairs keep the bound near.
+        for yaw in [0.6f64, 1.0, 1.57] {
+            let mut qt = q;
+            qt[dof::YAW] = yaw;
+            let turned = Observation::perfect(&skel, &cam, &qt, 0.9);
+            let (z, _) = head_depth(&cam, &skel, &turned).unwrap();
+            let mut pose = crate::body::Pose::default();
+            skel.forward(&qt, &mut pose);
+            let face = FACE.iter().map(|&k| skel.site(&pose, k).z).sum::<f64>() / 5.0;
+            assert!(
+                z > face * 0.95 && z < face * 1.2,
+                "yaw {yaw}: {z} vs {face}"
+            );
+        }
+        // Eyes and nose alone are too close together to size a head.
+        let mut eyes = over;
+        eyes.conf[coco::LEFT_EAR] = 0.0;
+        eyes.conf[coco::RIGHT_EAR] = 0.0;
+        assert!(head_depth(&cam, &skel, &eyes).is_none() && !head_and_shoulder_seen(&eyes));
     }
 
     #[test]
