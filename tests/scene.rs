@@ -159,8 +159,10 @@ fn ablations_rank_like_the_paper() {
         paper_no_local.recall < paper.recall - 0.1,
         "{paper_no_local}\n{paper}"
     );
+    // (4.6 times on this seed; 11 before a root's speed along the line of
+    // sight was capped, which keeps the lost tracks from flying away.)
     assert!(
-        paper_no_local.root_err_m > 5.0 * paper.root_err_m,
+        paper_no_local.root_err_m > 3.0 * paper.root_err_m,
         "{paper_no_local}\n{paper}"
     );
     // ... while ours (annealed kernel, four headings) recovers from there.

@@ -48,6 +48,10 @@ const SECOND_CHANCE_GATES: f64 = 2.5;
 /// walker's or a runner's path behind someone is not its prediction's (they
 /// turn, stop, come out elsewhere), and a kept track would double them.
 const HIDDEN_MAX_SPEED: f64 = 1.5;
+/// Fastest a root is predicted to move towards or away from the camera,
+/// m/s (a jog; people cross the view faster than they close on a camera).
+/// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
+const MAX_RADIAL_SPEED: f64 = 3.0;
 /// The frame interval the motion priors were tuned at (30 fps). Velocities
 /// are per second, and the smoothing and the acceleration weight are scaled
 /// from this interval to the actual one, so dropped frames or another frame
@@ -661,12 +665,29 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64)
             keep * t.vel[d] + (1.0 - keep) * (q[d] - t.q[d]) / dt
         };
     }
+    cap_radial_speed(&mut t.vel, &q);
     t.q = q;
     t.fitted += 1;
     for k in 0..NUM_KEYPOINTS {
         t.sites[k] = t.skel.site(pose, k);
     }
     t.in_view = init::in_view(cam, &t.sites);
+}
+
+/// Caps the root velocity's component along the line of sight to
+/// MAX_RADIAL_SPEED, keeping the rest. Depth is what one camera measures
+/// worst: a fit that jumps in depth gave its track a velocity the
+/// acceleration prior then held, and the track flew away, matched or
+/// coasting (a street walker's track at 1 m a frame, a half-seen person's
+/// at 0.25).
+fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
+    let v = DVec3::from_slice(&vel[dof::TX..=dof::TZ]);
+    let ray = DVec3::from_slice(&q[dof::TX..=dof::TZ]).normalize_or_zero();
+    let radial = v.dot(ray);
+    if radial.abs() > MAX_RADIAL_SPEED {
+        let capped = v - ray * (radial - radial.signum() * MAX_RADIAL_SPEED);
+        vel[dof::TX..=dof::TZ].copy_from_slice(&capped.to_array());
+    }
 }
 
 /// Constant (smoothed) velocity prediction of `t` for this frame, `dt`
@@ -743,6 +764,30 @@ mod tests {
     /// the camera, projects almost the same. The track born from his first
     /// detection must have the arm where it is (the annealed birth fit alone
     /// left it mirrored, elbow 0.5 m off, for the whole track).
+    #[test]
+    fn only_the_roots_speed_along_the_line_of_sight_is_capped() {
+        let mut q = [0.0; NUM_DOFS];
+        q[dof::TX..=dof::TZ].copy_from_slice(&[0.0, 0.0, 4.0]);
+        let mut vel = [0.0; NUM_DOFS];
+        vel[dof::TX..=dof::TZ].copy_from_slice(&[2.0, 0.5, -9.0]);
+        vel[dof::L_KNEE] = 7.0;
+        cap_radial_speed(&mut vel, &q);
+        assert_eq!(&vel[dof::TX..=dof::TZ], &[2.0, 0.5, -MAX_RADIAL_SPEED]);
+        assert_eq!(vel[dof::L_KNEE], 7.0, "angles untouched");
+        // Off-axis: the component along the ray is capped, the rest kept.
+        q[dof::TX..=dof::TZ].copy_from_slice(&[3.0, 0.0, 4.0]);
+        vel[dof::TX..=dof::TZ].copy_from_slice(&[6.0, 1.0, 8.0]);
+        cap_radial_speed(&mut vel, &q);
+        let v = DVec3::from_slice(&vel[dof::TX..=dof::TZ]);
+        let ray = DVec3::new(0.6, 0.0, 0.8);
+        assert!((v.dot(ray) - MAX_RADIAL_SPEED).abs() < 1e-12, "{v}");
+        assert!((v - ray * v.dot(ray) - DVec3::new(0.0, 1.0, 0.0)).length() < 1e-12);
+        // A walker's speed is left alone.
+        vel[dof::TX..=dof::TZ].copy_from_slice(&[1.2, 0.0, 1.0]);
+        cap_radial_speed(&mut vel, &q);
+        assert_eq!(&vel[dof::TX..=dof::TZ], &[1.2, 0.0, 1.0]);
+    }
+
     #[test]
     fn birth_keeps_a_raised_arm_out_of_its_depth_mirror() {
         let scene = generate(Scenario::Distorted, 1, 1.0);
