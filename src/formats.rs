@@ -66,6 +66,12 @@ pub struct PosePerson {
     /// alone (a seated driver's legs), not measured.
     #[serde(default)]
     pub keypoints_conf: [f64; NUM_KEYPOINTS],
+    /// Optional (extension): standard uncertainty of `height_m`, m. The
+    /// adult population's spread (0.092) while the stature is not measured
+    /// (no floor plane, feet or eyes never seen); down to about 0.015 once
+    /// many frames measured it.
+    #[serde(default)]
+    pub height_sd_m: f64,
     /// Optional (extension): stream time the person was first detected, s.
     #[serde(default)]
     pub t_first_seen: f64,

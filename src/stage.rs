@@ -107,6 +107,7 @@ fn pose_person(tr: &Track) -> PosePerson {
         id: tr.life.id().unwrap_or(0),
         score: round(tr.score, 1e3),
         height_m: round(tr.height_m, 1e3),
+        height_sd_m: round(tr.height_sd_m, 1e3),
         root: mm(coco::mid_hip(&tr.sites)),
         keypoints3d: std::array::from_fn(|k| mm(tr.sites[k])),
         keypoints_conf: std::array::from_fn::<f64, NUM_KEYPOINTS, _>(|k| round(tr.conf[k], 1e3)),

@@ -55,6 +55,12 @@ fn carphone_clip_counts_one_person_with_one_stable_id() {
         "{person}"
     );
     assert!(person["t_first_seen"].as_f64().unwrap() < 0.1);
+    // ... nor is his stature: the default height and the adults' spread.
+    assert_eq!(
+        (person["height_m"].as_f64(), person["height_sd_m"].as_f64()),
+        (Some(1.7), Some(0.092)),
+        "{person}"
+    );
     assert!(
         err.contains("person entered") && err.contains("stats: in"),
         "{err}"

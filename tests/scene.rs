@@ -104,6 +104,11 @@ fn walk_scene_is_counted_tracked_and_fitted() {
         r.root_err_pct
     );
     assert!(r.height_err_m <= 0.05, "height error {} m", r.height_err_m);
+    // Measured from the floor: the uncertainty is the tables' spread and the
+    // samples' noise, far under the adults' 0.092.
+    for p in &poses[300].persons {
+        assert!((0.015..0.04).contains(&p.height_sd_m), "{p:?}");
+    }
     // The contract of the poses stream: count == persons, ids never reused
     // after a track ends.
     let mut ended = std::collections::HashSet::new();

@@ -43,6 +43,15 @@ const FOREARM: (f64, f64) = avg((0.161, -14.4), (0.163, -24.5));
 const BIACROMIAL: (f64, f64) = avg((0.149, 154.6), (0.161, 102.8));
 const BICRISTAL: (f64, f64) = avg((0.130, 47.9), (0.134, 55.7));
 const TRAGION_TO_TOP: (f64, f64) = avg((0.018, 99.8), (0.022, 90.2));
+/// Standard deviation of adult stature, m: ANSUR II men (1756 +- 69 mm) and
+/// women (1629 +- 64 mm) pooled in equal numbers. The uncertainty of a
+/// stature that could not be measured.
+pub const ADULT_STATURE_SD_M: f64 = 0.092;
+/// Spread of a body height at a given stature, m: the residual SD of
+/// ANSUR II's acromial and cervicale heights on stature (11-16 mm). The
+/// uncertainty a stature from the eye height keeps however many frames
+/// measured it.
+pub const HEIGHT_RATIO_SD_M: f64 = 0.015;
 /// Drillis & Contini eye height as a proportion of stature.
 const EYE_HEIGHT_RATIO: f64 = 0.936;
 

@@ -466,6 +466,7 @@ mod tests {
                         id,
                         score,
                         height_m,
+                        height_sd_m: 0.0,
                         root,
                         keypoints3d,
                         keypoints_conf: [0.9; 17],

@@ -604,6 +604,7 @@ mod tests {
                 id: p.gt_id + 10,
                 score: 0.9,
                 height_m: p.height_m,
+                height_sd_m: 0.0,
                 root: p.root,
                 keypoints3d: p.keypoints3d.as_slice().try_into().unwrap(),
                 keypoints_conf: [0.9; 17],

@@ -3,6 +3,7 @@
 //! facing from shoulder order, and the robust height refinement over a
 //! track's first frames.
 
+use crate::body::anthropometry::{ADULT_STATURE_SD_M, HEIGHT_RATIO_SD_M};
 use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Skeleton, NUM_DOFS};
 use crate::camera::{Camera, Floor};
@@ -225,6 +226,11 @@ pub fn initial_pose(
     q
 }
 
+/// Least spread assumed for one frame's stature sample, m (a few pixels of
+/// keypoint noise at the eyes and the ankle), so that a few samples that
+/// happen to agree do not claim millimetres.
+const SAMPLE_SD_MIN_M: f64 = 0.02;
+
 /// The robust height of a track's first frames: the median of up to
 /// `capacity` per-frame samples, then frozen. Fixed capacity, no allocation
 /// after construction.
@@ -270,6 +276,25 @@ impl HeightEstimator {
         if self.frames as usize >= self.capacity {
             self.frozen = true;
         }
+    }
+
+    /// Standard uncertainty of [`HeightEstimator::estimate`], m: the
+    /// median's standard error (1.2533 sigma / sqrt(n), sigma from the
+    /// samples' median absolute deviation, at least SAMPLE_SD_MIN_M)
+    /// combined with the eye height's own spread at a given stature; the
+    /// adult population's spread without samples.
+    pub fn uncertainty(&mut self) -> f64 {
+        let Some(m) = self.estimate(f64::NEG_INFINITY, f64::INFINITY) else {
+            return ADULT_STATURE_SD_M;
+        };
+        self.scratch.clear();
+        self.scratch
+            .extend(self.samples.iter().map(|s| (s - m).abs()));
+        let mid = self.scratch.len() / 2;
+        let (_, mad, _) = self.scratch.select_nth_unstable_by(mid, f64::total_cmp);
+        let sigma = (1.4826 * *mad).max(SAMPLE_SD_MIN_M);
+        let se = 1.2533 * sigma / (self.samples.len() as f64).sqrt();
+        se.hypot(HEIGHT_RATIO_SD_M)
     }
 
     /// Median of the samples, clamped to `[lo, hi]`; None without samples.
@@ -422,5 +447,28 @@ mod tests {
         let mut f = HeightEstimator::new(3);
         f.add(Some(0.9));
         assert_eq!(f.estimate(1.4, 2.1), Some(1.4), "clamped");
+    }
+
+    #[test]
+    fn height_uncertainty_shrinks_with_agreeing_samples_to_the_tables_spread() {
+        let mut e = HeightEstimator::new(100);
+        assert_eq!(e.uncertainty(), ADULT_STATURE_SD_M, "nothing measured");
+        e.add(Some(1.80));
+        let one = e.uncertainty();
+        let floor = (1.2533 * SAMPLE_SD_MIN_M).hypot(HEIGHT_RATIO_SD_M);
+        assert!((one - floor).abs() < 1e-12, "one sample: {one}");
+        // Samples +-0.05 m around 1.80: sigma 0.074 (MAD 0.05), n = 40.
+        for i in 0..39 {
+            e.add(Some(if i % 2 == 0 { 1.75 } else { 1.85 }));
+        }
+        let many = e.uncertainty();
+        let expect = (1.2533 * 1.4826 * 0.05 / 40f64.sqrt()).hypot(HEIGHT_RATIO_SD_M);
+        assert!((many - expect).abs() < 1e-9, "{many} vs {expect}");
+        // However many frames agree, the eye height's spread stays.
+        let mut g = HeightEstimator::new(1000);
+        for _ in 0..1000 {
+            g.add(Some(1.7));
+        }
+        assert!((g.uncertainty() - (1.2533 * 0.02 / 1000f64.sqrt()).hypot(0.015)).abs() < 1e-12);
     }
 }

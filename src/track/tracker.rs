@@ -12,6 +12,7 @@ use super::assign::Assigner;
 use super::init::{self, HeightEstimator};
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
 use super::stance::Feet;
+use crate::body::anthropometry::ADULT_STATURE_SD_M;
 use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
 use crate::camera::Camera;
@@ -82,6 +83,8 @@ pub struct Track {
     fitted: u32,
     height: HeightEstimator,
     pub height_m: f64,
+    /// Standard uncertainty of `height_m`, m (`HeightEstimator::uncertainty`).
+    pub height_sd_m: f64,
     pub score: f64,
     /// Camera-frame COCO-17 sites of `q`.
     pub sites: [DVec3; NUM_KEYPOINTS],
@@ -167,6 +170,7 @@ impl Tracker {
             fitted: 0,
             height: HeightEstimator::new(t.height_frames as usize),
             height_m: t.default_height_m,
+            height_sd_m: ADULT_STATURE_SD_M,
             score: 0.0,
             sites: [DVec3::ZERO; NUM_KEYPOINTS],
             pred_uv: [DVec2::ZERO; NUM_KEYPOINTS],
@@ -516,6 +520,7 @@ impl Tracker {
         let t = &mut self.tracks[i];
         t.height.reset();
         t.height_m = cfg.default_height_m;
+        t.height_sd_m = ADULT_STATURE_SD_M;
         set_stature(t, &self.cam, cfg.default_height_m);
         t.fitted = 0;
         t.hidden = false;
@@ -626,6 +631,7 @@ fn refine_height(
     let sample = (cam.floor.as_ref())
         .and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch));
     t.height.add(sample);
+    t.height_sd_m = t.height.uncertainty();
     if let Some(h) = t.height.estimate(cfg.min_height_m, cfg.max_height_m) {
         if (h - t.height_m).abs() > 1e-3 {
             set_stature(t, cam, h);

@@ -226,6 +226,7 @@ mod tests {
             id,
             score: 0.9,
             height_m: 1.7,
+            height_sd_m: 0.05,
             root: [0.1234, -1.0, 3.0],
             keypoints3d: kp,
             keypoints_conf: [1.0; NUM_KEYPOINTS],

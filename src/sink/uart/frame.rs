@@ -204,6 +204,7 @@ mod tests {
             id,
             score: 0.5,
             height_m: 1.7,
+            height_sd_m: 0.05,
             root: [0.0307, 0.6711, 0.5925],
             keypoints3d: kp,
             keypoints_conf: [1.0; 17],

@@ -144,6 +144,7 @@ mod tests {
             id: 4_000_000_000,
             score: 0.123,
             height_m: 1.234,
+            height_sd_m: 0.05,
             root: [big; 3],
             keypoints3d: [[big; 3]; 17],
             keypoints_conf: [0.123; 17],
