@@ -81,17 +81,17 @@ fn main() {
     }
 }
 
-const HEADER: [&str; 11] = [
-    "count", "recall", "MPJPE", "PA-MPJ", "root m", "root%", "IDsw", "accel", "hgt m", "us/pers",
-    "prec",
+const HEADER: [&str; 12] = [
+    "count", "recall", "MPJPE", "PA-MPJ", "root m", "root%", "IDsw", "dup", "accel", "hgt m",
+    "us/pers", "prec",
 ];
 
 /// The table head: the row's name columns, then the metrics.
 fn header(first: &str, second: &str) {
     println!(
-        "{first:<11} {second:<19} {:>6} {:>6} {:>7} {:>7} {:>7} {:>6} {:>4} {:>6} {:>6} {:>7} {:>6}",
+        "{first:<11} {second:<19} {:>6} {:>6} {:>7} {:>7} {:>7} {:>6} {:>4} {:>4} {:>6} {:>6} {:>7} {:>6}",
         HEADER[0], HEADER[1], HEADER[2], HEADER[3], HEADER[4], HEADER[5], HEADER[6], HEADER[7],
-        HEADER[8], HEADER[9], HEADER[10],
+        HEADER[8], HEADER[9], HEADER[10], HEADER[11],
     );
 }
 
@@ -99,7 +99,7 @@ fn header(first: &str, second: &str) {
 fn row(first: &str, second: &str, rows: &[Report], times: &[f64]) {
     let mean = |f: fn(&Report) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
     println!(
-        "{first:<11} {second:<19} {:>6.3} {:>6.3} {:>7.1} {:>7.1} {:>7.3} {:>6.2} {:>4} {:>6.2} {:>6.3} {:>7.1} {:>6.3}",
+        "{first:<11} {second:<19} {:>6.3} {:>6.3} {:>7.1} {:>7.1} {:>7.3} {:>6.2} {:>4} {:>4} {:>6.2} {:>6.3} {:>7.1} {:>6.3}",
         mean(|r| r.count_accuracy),
         mean(|r| r.recall),
         mean(|r| r.mpjpe_mm),
@@ -107,6 +107,7 @@ fn row(first: &str, second: &str, rows: &[Report], times: &[f64]) {
         mean(|r| r.root_err_m),
         mean(|r| r.root_err_pct),
         rows.iter().map(|r| r.id_switches).sum::<u32>(),
+        rows.iter().map(|r| r.duplicates).sum::<usize>(),
         mean(|r| r.accel_err),
         mean(|r| r.height_err_m),
         quantile(times, 0.5) / 1e3,

@@ -62,6 +62,9 @@ pub struct Report {
     /// Mean root error as a percentage of the truth root depth.
     pub root_err_pct: f64,
     pub id_switches: u32,
+    /// Person-frames of a second track: unmatched predictions that would
+    /// match (cost within the gate) a person another prediction matched.
+    pub duplicates: usize,
     /// Mean joint acceleration error, m/s^2.
     pub accel_err: f64,
     pub height_err_m: f64,
@@ -258,7 +261,7 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
     let mut assigner = Assigner::new(8);
     let mut matches: Vec<Vec<(usize, usize)>> = Vec::with_capacity(n);
     let (mut count_ok, mut count_abs) = (0usize, 0usize);
-    let (mut n_truth, mut n_pred) = (0usize, 0usize);
+    let (mut n_truth, mut n_pred, mut duplicates) = (0usize, 0usize, 0usize);
     let mut all = Sums::default();
     let mut by_motion: std::collections::BTreeMap<&str, Sums> = Default::default();
     for (tf, pf) in truth.iter().zip(poses).take(n) {
@@ -284,6 +287,11 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         let m: Vec<(usize, usize)> = (rows.iter().enumerate())
             .filter_map(|(r, c)| c.map(|c| (live[r], c)))
             .collect();
+        let row_of = |ti: usize| live.iter().position(|&t| t == ti).expect("live");
+        duplicates += (0..preds.len())
+            .filter(|&pi| m.iter().all(|&(_, q)| q != pi))
+            .filter(|&pi| (m.iter()).any(|&(ti, _)| costs[row_of(ti) * preds.len() + pi] <= 1.0))
+            .count();
         for &(ti, pi) in &m {
             let (t, p) = (&tf.persons[ti], &preds[pi]);
             all.add(t, p);
@@ -354,6 +362,7 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
         root_err_m: overall.root_err_m,
         root_err_pct: overall.root_err_pct,
         id_switches,
+        duplicates,
         accel_err: mean(accel_sum, accel_n),
         height_err_m: overall.height_err_m,
         per_motion: (by_motion.iter()).map(|(k, v)| v.score(k)).collect(),
@@ -394,6 +403,11 @@ impl fmt::Display for Report {
         let (e, pct) = (v(self.root_err_m, 3), v(self.root_err_pct, 2));
         writeln!(f, "{:w$}{e} m ({pct} % of depth)", "root error")?;
         writeln!(f, "{:w$}{}", "ID switches", self.id_switches)?;
+        writeln!(
+            f,
+            "{:w$}{} (person-frames of a second track on someone tracked)",
+            "duplicates", self.duplicates
+        )?;
         writeln!(f, "{:w$}{} m/s^2", "accel error", v(self.accel_err, 2))?;
         writeln!(f, "{:w$}{} m", "height error", v(self.height_err_m, 3))?;
         if self.per_motion.len() > 1 {
@@ -581,6 +595,49 @@ mod tests {
             true
         });
         assert_eq!((r.matched, r.predictions, r.truth_persons), (19, 20, 20));
+        assert_eq!(r.duplicates, 0, "1 m off is no second track");
+    }
+
+    #[test]
+    fn a_second_track_on_a_tracked_person_is_a_duplicate() {
+        let mut t = truth();
+        // Person 1 tracked twice in frames 3..6: the copy 5 cm off.
+        let poses: Vec<PoseFrame> = (t.iter().enumerate())
+            .map(|(i, tf)| {
+                let mut persons: Vec<PosePerson> = (tf.persons.iter())
+                    .map(|p| PosePerson {
+                        id: p.gt_id,
+                        score: 0.9,
+                        height_m: p.height_m,
+                        height_sd_m: 0.0,
+                        root: p.root,
+                        keypoints3d: p.keypoints3d.as_slice().try_into().unwrap(),
+                        keypoints_conf: [0.9; 17],
+                        t_first_seen: 0.0,
+                    })
+                    .collect();
+                if (3..6).contains(&i) {
+                    let mut copy = persons[0].clone();
+                    copy.id = 9;
+                    copy.keypoints3d.iter_mut().for_each(|k| k[0] += 0.05);
+                    persons.push(copy);
+                }
+                PoseFrame {
+                    frame: tf.frame,
+                    t: tf.t,
+                    count: persons.len(),
+                    persons,
+                }
+            })
+            .collect();
+        let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let r = evaluate(&cam, &t, &poses);
+        assert_eq!((r.duplicates, r.id_switches, r.matched), (3, 0, 20), "{r}");
+        assert!(r.to_string().contains("duplicates      3"), "{r}");
+        // A person who is not tracked makes a near prediction no duplicate.
+        t.iter_mut().for_each(|f| f.persons[0].in_view = false);
+        let r = evaluate(&cam, &t, &poses);
+        assert_eq!(r.duplicates, 0, "{r}");
     }
 
     #[test]
