@@ -765,11 +765,6 @@ mod tests {
     use super::*;
     use crate::sim::{generate, Scenario};
 
-    /// The waver at the wide-angle edge of the distorted scene (seed 1)
-    /// holds his left arm out sideways; the depth-mirrored arm, pointing at
-    /// the camera, projects almost the same. The track born from his first
-    /// detection must have the arm where it is (the annealed birth fit alone
-    /// left it mirrored, elbow 0.5 m off, for the whole track).
     #[test]
     fn only_the_roots_speed_along_the_line_of_sight_is_capped() {
         let mut q = [0.0; NUM_DOFS];
@@ -794,6 +789,11 @@ mod tests {
         assert_eq!(&vel[dof::TX..=dof::TZ], &[1.2, 0.0, 1.0]);
     }
 
+    /// The waver at the wide-angle edge of the distorted scene (seed 1)
+    /// holds his left arm out sideways; the depth-mirrored arm, pointing at
+    /// the camera, projects almost the same. The track born from his first
+    /// detection must have the arm where it is (the annealed birth fit alone
+    /// left it mirrored, elbow 0.5 m off, for the whole track).
     #[test]
     fn birth_keeps_a_raised_arm_out_of_its_depth_mirror() {
         let scene = generate(Scenario::Distorted, 1, 1.0);
