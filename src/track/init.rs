@@ -125,6 +125,36 @@ pub fn overlapping(a: &Observation, b: &Observation) -> bool {
     coco::boxes_overlap(p, q, 0.5)
 }
 
+/// Two faces whose centres are more than this many face sizes apart belong
+/// to two people: a detector's repeat of one person puts its face within a
+/// fraction of a face size, and one head cannot stand inside another's.
+const DISTINCT_FACES: f64 = 1.0;
+
+/// The seen face keypoints' centre and size (their largest distance apart,
+/// at least 5 px), if two or more are seen.
+fn face_of(obs: &Observation) -> Option<(DVec2, f64)> {
+    let seen = |k: &&usize| obs.conf[**k] > 0.0;
+    let size = (FACE.iter().filter(seen))
+        .flat_map(|&a| {
+            FACE.iter()
+                .filter(seen)
+                .map(move |&b| obs.uv[a].distance(obs.uv[b]))
+        })
+        .fold(0.0, f64::max);
+    let centre = mean_seen(obs, &FACE)?;
+    (FACE.iter().filter(seen).count() >= 2).then_some((centre, size.max(5.0)))
+}
+
+/// Whether two observations show faces apart by more than DISTINCT_FACES
+/// face sizes: two people, however much their boxes overlap (a rear
+/// passenger over the front one's shoulder).
+pub fn distinct_faces(a: &Observation, b: &Observation) -> bool {
+    let (Some((ca, sa)), Some((cb, sb))) = (face_of(a), face_of(b)) else {
+        return false;
+    };
+    ca.distance(cb) > DISTINCT_FACES * sa.max(sb)
+}
+
 /// One frame's stature estimate from the floor plane: the standing ankle's ray
 /// meets the floor (at ankle height), and the eyes' ray is brought to the
 /// vertical line through that point (paper 4.1). The standing ankle is the
@@ -432,6 +462,24 @@ mod tests {
         eyes.conf[coco::LEFT_EAR] = 0.0;
         eyes.conf[coco::RIGHT_EAR] = 0.0;
         assert!(head_depth(&cam, &skel, &eyes).is_none() && !head_and_shoulder_seen(&eyes));
+    }
+
+    #[test]
+    fn faces_apart_are_two_people_a_repeated_face_is_one() {
+        let (_, _, _, obs, _) = scene(1.75);
+        let (_, size) = face_of(&obs).unwrap();
+        let shifted = |dx: f64| {
+            let mut o = obs;
+            o.uv.iter_mut().for_each(|p| p.x += dx);
+            o
+        };
+        assert!(!distinct_faces(&obs, &shifted(0.3 * size)), "a repeat");
+        assert!(distinct_faces(&obs, &shifted(1.2 * size)), "two heads");
+        let mut faceless = shifted(3.0 * size);
+        for k in FACE {
+            faceless.conf[k] = 0.0;
+        }
+        assert!(!distinct_faces(&obs, &faceless), "no face, no claim");
     }
 
     #[test]

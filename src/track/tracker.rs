@@ -382,7 +382,8 @@ impl Tracker {
     /// Whether unassigned detection `j` lies over one a confirmed track took
     /// this frame (half its box or more): the same person seen twice (a
     /// detector's repeat), or someone hidden behind them, either way no
-    /// second track.
+    /// second track; unless the two show faces apart (a rear passenger's
+    /// over the front one's shoulder: `init::distinct_faces`).
     fn over_a_track(&self, j: usize, nd: usize) -> bool {
         // row_match, not the assigner's columns: second chances took some.
         (0..self.tracks.len()).any(|i| {
@@ -390,6 +391,7 @@ impl Tracker {
                 k < nd
                     && self.tracks[i].life.is_confirmed()
                     && init::overlapping(&self.obs[j], &self.obs[k])
+                    && !init::distinct_faces(&self.obs[j], &self.obs[k])
             })
         })
     }
