@@ -68,13 +68,19 @@ pub struct PosePerson {
     pub keypoints_conf: [f64; NUM_KEYPOINTS],
     /// Optional (extension): standard uncertainty of `height_m`, m. The
     /// adult population's spread (0.092) while the stature is not measured
-    /// (no floor plane, feet or eyes never seen); down to about 0.015 once
-    /// many frames measured it.
-    #[serde(default)]
+    /// (no floor plane, feet or eyes never seen), and in files written
+    /// before the field existed; down to about 0.015 once many frames
+    /// measured it.
+    #[serde(default = "unmeasured_stature_sd")]
     pub height_sd_m: f64,
     /// Optional (extension): stream time the person was first detected, s.
     #[serde(default)]
     pub t_first_seen: f64,
+}
+
+/// `height_sd_m` of a stature nobody measured.
+fn unmeasured_stature_sd() -> f64 {
+    crate::body::anthropometry::ADULT_STATURE_SD_M
 }
 
 /// One frame of the poses stream; `count == persons.len()`.
@@ -238,6 +244,22 @@ mod tests {
 
     fn frame(n: u64, t: f64, person: &str) -> String {
         format!("{{\"frame\":{n},\"t\":{t},\"image\":{{\"width\":640,\"height\":480}},\"persons\":[{person}]}}\n")
+    }
+
+    #[test]
+    fn a_poses_line_without_height_sd_reads_as_unmeasured() {
+        let kp3: Vec<[f64; 3]> = vec![[0.0, 0.0, 3.0]; NUM_KEYPOINTS];
+        let line = serde_json::json!({"id": 1, "score": 0.8, "height_m": 1.7,
+            "root": [0.0, 0.0, 3.0], "keypoints3d": kp3});
+        let p: PosePerson = serde_json::from_value(line).unwrap();
+        assert_eq!(
+            p.height_sd_m,
+            crate::body::anthropometry::ADULT_STATURE_SD_M
+        );
+        assert_eq!(
+            (p.keypoints_conf, p.t_first_seen),
+            ([0.0; NUM_KEYPOINTS], 0.0)
+        );
     }
 
     #[test]

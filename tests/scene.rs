@@ -106,6 +106,7 @@ fn walk_scene_is_counted_tracked_and_fitted() {
     assert!(r.height_err_m <= 0.05, "height error {} m", r.height_err_m);
     // Measured from the floor: the uncertainty is the tables' spread and the
     // samples' noise, far under the adults' 0.092.
+    assert!(!poses[300].persons.is_empty());
     for p in &poses[300].persons {
         assert!((0.015..0.04).contains(&p.height_sd_m), "{p:?}");
     }

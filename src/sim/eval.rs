@@ -185,14 +185,17 @@ fn mid_shoulder(kp: &[[f64; 3]]) -> DVec3 {
     mid(kp, coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
 }
 
+/// The matching cost above which a prediction is not that person.
+const GATE: f64 = 1.0;
+
 fn mean_dist(a: &[DVec3; J], b: &[DVec3; J]) -> f64 {
     a.iter().zip(b).map(|(p, q)| p.distance(*q)).sum::<f64>() / J as f64
 }
 
 /// Matching cost of a truth person and a prediction: mean pixel distance of
 /// the projected body joints the camera could see (all if fewer than three)
-/// divided by the gate (half the truth 2D height); pairs costing more than
-/// 1 are not allowed.
+/// divided by half the truth 2D height; pairs costing more than GATE are
+/// not allowed.
 fn cost(cam: &Camera, t: &TruthPerson, p: &PosePerson) -> f64 {
     let (Some(tj), Some(pj)) = (joints(&t.keypoints3d), joints(&p.keypoints3d)) else {
         return f64::INFINITY;
@@ -231,7 +234,7 @@ fn duplicates_in(costs: &[f64], rows: &[Option<usize>], n_pred: usize) -> usize 
         .filter(|&pi| !rows.contains(&Some(pi)))
         .filter(|&pi| {
             let twin = nearest(pi, true);
-            twin <= 1.0 && twin < nearest(pi, false)
+            twin <= GATE && twin < nearest(pi, false)
         })
         .count()
 }
@@ -304,7 +307,7 @@ pub fn evaluate(camera: &Camera, truth: &[TruthFrame], poses: &[PoseFrame]) -> R
             .flat_map(|&ti| preds.iter().map(move |p| (ti, p)))
             .map(|(ti, p)| cost(camera, &tf.persons[ti], p))
             .collect();
-        let rows = assigner.solve(&costs, live.len(), preds.len(), 1.0);
+        let rows = assigner.solve(&costs, live.len(), preds.len(), GATE);
         let m: Vec<(usize, usize)> = (rows.iter().enumerate())
             .filter_map(|(r, c)| c.map(|c| (live[r], c)))
             .collect();

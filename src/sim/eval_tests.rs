@@ -222,7 +222,8 @@ fn a_second_track_on_a_tracked_person_is_a_duplicate() {
     let r = evaluate(&cam, &t, &poses);
     assert_eq!((r.duplicates, r.id_switches, r.matched), (3, 0, 20), "{r}");
     assert!(r.to_string().contains("duplicates      3"), "{r}");
-    // A person who is not tracked makes a near prediction no duplicate.
+    // With that person out of view (not scored), the copies near them lie
+    // beyond the gate of everyone scored: no duplicate.
     t.iter_mut().for_each(|f| f.persons[0].in_view = false);
     let r = evaluate(&cam, &t, &poses);
     assert_eq!(r.duplicates, 0, "{r}");

@@ -57,6 +57,10 @@ const FACE: [usize; 5] = [
     coco::RIGHT_EAR,
 ];
 
+fn is_ear(k: usize) -> bool {
+    k == coco::LEFT_EAR || k == coco::RIGHT_EAR
+}
+
 /// The seen face pairs that size a head: those with an ear (0.09-0.15 m
 /// apart on the skeleton's face); eyes and nose are too close together for
 /// their pixel noise.
@@ -64,7 +68,7 @@ fn head_pairs(obs: &Observation) -> impl Iterator<Item = (usize, usize)> + '_ {
     let seen = |k: usize| obs.conf[k] > 0.0;
     (0..FACE.len())
         .flat_map(|n| (n + 1..FACE.len()).map(move |m| (FACE[n], FACE[m])))
-        .filter(move |&(a, b)| seen(a) && seen(b) && coco::LEFT_EAR <= b)
+        .filter(move |&(a, b)| seen(a) && seen(b) && (is_ear(a) || is_ear(b)))
 }
 
 /// The head's depth (m along the optical axis) from the seen face keypoints,
@@ -131,7 +135,9 @@ pub fn overlapping(a: &Observation, b: &Observation) -> bool {
 const DISTINCT_FACES: f64 = 1.0;
 
 /// The seen face keypoints' centre and size (their largest distance apart,
-/// at least 5 px), if two or more are seen.
+/// at least 5 px), if three or more are seen: with two, one head seen as
+/// its two eyes and as an eye and an ear would move its centre by half a
+/// face.
 fn face_of(obs: &Observation) -> Option<(DVec2, f64)> {
     let seen = |k: &&usize| obs.conf[**k] > 0.0;
     let size = (FACE.iter().filter(seen))
@@ -142,7 +148,7 @@ fn face_of(obs: &Observation) -> Option<(DVec2, f64)> {
         })
         .fold(0.0, f64::max);
     let centre = mean_seen(obs, &FACE)?;
-    (FACE.iter().filter(seen).count() >= 2).then_some((centre, size.max(5.0)))
+    (FACE.iter().filter(seen).count() >= 3).then_some((centre, size.max(5.0)))
 }
 
 /// Whether two observations show faces apart by more than DISTINCT_FACES
@@ -196,11 +202,22 @@ pub fn height_sample(
     Some(BodyDims::stature_from_eye_height(eye_height))
 }
 
+/// The camera-frame point at depth `z` on the ray through `uv` (ideal
+/// pixels), then `drop` metres down the body's vertical.
+fn at_depth(cam: &Camera, skel: &Skeleton, uv: DVec2, z: f64, drop: f64) -> DVec3 {
+    let ray = cam.ray(uv);
+    ray * (z / ray.z) + skel.base * DVec3::Y * drop
+}
+
 /// Initial parameters of a new skeleton (paper 4.2). With `localize` the root
 /// sits on the ray through the 2D mid-hip at depth z = torso * f / torso_2d
 /// (eq. 2-3; the paper's 0.3 H is our skeleton's own torso length, 0.30 H);
-/// without it, 3 m straight ahead (the paper's ablation). Facing: a person
-/// whose left shoulder appears right of the right shoulder faces the camera.
+/// with the hips unseen, a torso below the mid-shoulder at the depth of
+/// the shoulder width, or, with one shoulder or none, a torso and the eyes'
+/// height below the face at the depth of its size ([`head_depth`]);
+/// without `localize`, 3 m straight ahead (the paper's ablation). Facing: a
+/// person whose left shoulder appears right of the right shoulder faces the
+/// camera.
 pub fn initial_pose(
     cam: &Camera,
     skel: &Skeleton,
@@ -220,9 +237,7 @@ pub fn initial_pose(
         mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP]),
     ) {
         (true, Some(t), Some(hip)) if t > 1.0 => {
-            let z = skel.dims.torso * f / t;
-            let ray = cam.ray(hip);
-            ray * (z / ray.z)
+            at_depth(cam, skel, hip, skel.dims.torso * f / t, 0.0)
         }
         // Upper body only (a car seat, a desk): depth from the shoulder
         // width, the root one torso length below the mid-shoulder.
@@ -230,17 +245,14 @@ pub fn initial_pose(
             let w2d = obs.uv[shoulders[0]].distance(obs.uv[shoulders[1]]);
             let mid = (obs.uv[shoulders[0]] + obs.uv[shoulders[1]]) * 0.5;
             let z = skel.dims.shoulder_width * f / w2d.max(1.0);
-            let ray = cam.ray(mid);
-            let down = skel.base * DVec3::Y;
-            ray * (z / ray.z) + down * skel.dims.torso
+            at_depth(cam, skel, mid, z, skel.dims.torso)
         }
         // A head over a seat back: depth from the face's size, the root
         // the eyes' height above the shoulders and a torso below the face.
         (true, None, None) => match head_depth(cam, skel, obs) {
             Some((z, face)) => {
-                let ray = cam.ray(face);
-                let down = skel.base * DVec3::Y;
-                ray * (z / ray.z) + down * (skel.dims.eye_above_shoulder + skel.dims.torso)
+                let drop = skel.dims.eye_above_shoulder + skel.dims.torso;
+                at_depth(cam, skel, face, z, drop)
             }
             None => DVec3::new(0.0, 0.0, 3.0),
         },
@@ -312,10 +324,12 @@ impl HeightEstimator {
     /// median's standard error (1.2533 sigma / sqrt(n), sigma from the
     /// samples' median absolute deviation, at least SAMPLE_SD_MIN_M)
     /// combined with the eye height's own spread at a given stature; the
-    /// adult population's spread without samples.
-    pub fn uncertainty(&mut self) -> f64 {
-        let Some(m) = self.estimate(f64::NEG_INFINITY, f64::INFINITY) else {
-            return ADULT_STATURE_SD_M;
+    /// adult population's spread without samples, or when the median lies
+    /// outside `[lo, hi]` (the estimate is then the clamp, not a measurement).
+    pub fn uncertainty(&mut self, lo: f64, hi: f64) -> f64 {
+        let m = match self.estimate(f64::NEG_INFINITY, f64::INFINITY) {
+            Some(m) if (lo..=hi).contains(&m) => m,
+            _ => return ADULT_STATURE_SD_M,
         };
         self.scratch.clear();
         self.scratch
@@ -480,6 +494,12 @@ mod tests {
             faceless.conf[k] = 0.0;
         }
         assert!(!distinct_faces(&obs, &faceless), "no face, no claim");
+        // Two face points are too few to place a face's centre.
+        let mut two = shifted(3.0 * size);
+        for k in [coco::NOSE, coco::LEFT_EAR, coco::RIGHT_EAR] {
+            two.conf[k] = 0.0;
+        }
+        assert!(!distinct_faces(&obs, &two), "two points");
     }
 
     #[test]
@@ -500,16 +520,20 @@ mod tests {
     #[test]
     fn height_uncertainty_shrinks_with_agreeing_samples_to_the_tables_spread() {
         let mut e = HeightEstimator::new(100);
-        assert_eq!(e.uncertainty(), ADULT_STATURE_SD_M, "nothing measured");
+        assert_eq!(
+            e.uncertainty(1.4, 2.1),
+            ADULT_STATURE_SD_M,
+            "nothing measured"
+        );
         e.add(Some(1.80));
-        let one = e.uncertainty();
+        let one = e.uncertainty(1.4, 2.1);
         let floor = (1.2533 * SAMPLE_SD_MIN_M).hypot(HEIGHT_RATIO_SD_M);
         assert!((one - floor).abs() < 1e-12, "one sample: {one}");
         // Samples +-0.05 m around 1.80: sigma 0.074 (MAD 0.05), n = 40.
         for i in 0..39 {
             e.add(Some(if i % 2 == 0 { 1.75 } else { 1.85 }));
         }
-        let many = e.uncertainty();
+        let many = e.uncertainty(1.4, 2.1);
         let expect = (1.2533 * 1.4826 * 0.05 / 40f64.sqrt()).hypot(HEIGHT_RATIO_SD_M);
         assert!((many - expect).abs() < 1e-9, "{many} vs {expect}");
         // However many frames agree, the eye height's spread stays.
@@ -517,6 +541,10 @@ mod tests {
         for _ in 0..1000 {
             g.add(Some(1.7));
         }
-        assert!((g.uncertainty() - (1.2533 * 0.02 / 1000f64.sqrt()).hypot(0.015)).abs() < 1e-12);
+        assert!(
+            (g.uncertainty(1.4, 2.1) - (1.2533 * 0.02 / 1000f64.sqrt()).hypot(0.015)).abs() < 1e-12
+        );
+        // A median outside the clamp is no measurement of the clamped value.
+        assert_eq!(g.uncertainty(1.75, 2.1), ADULT_STATURE_SD_M);
     }
 }

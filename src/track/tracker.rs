@@ -633,7 +633,7 @@ fn refine_height(
     let sample = (cam.floor.as_ref())
         .and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch));
     t.height.add(sample);
-    t.height_sd_m = t.height.uncertainty();
+    t.height_sd_m = t.height.uncertainty(cfg.min_height_m, cfg.max_height_m);
     if let Some(h) = t.height.estimate(cfg.min_height_m, cfg.max_height_m) {
         if (h - t.height_m).abs() > 1e-3 {
             set_stature(t, cam, h);
