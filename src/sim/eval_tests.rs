@@ -42,24 +42,27 @@ fn truth() -> Vec<TruthFrame> {
     (0..10).map(frame).collect()
 }
 
+/// The prediction that is exactly truth person `t` (id = gt_id).
+fn pose_of(t: &TruthPerson) -> PosePerson {
+    PosePerson {
+        id: t.gt_id,
+        score: 0.9,
+        height_m: t.height_m,
+        height_sd_m: 0.0,
+        root: t.root,
+        keypoints3d: t.keypoints3d.as_slice().try_into().unwrap(),
+        keypoints_conf: [0.9; 17],
+        t_first_seen: 0.0,
+    }
+}
+
 /// Scores predictions made from the truth (id = gt_id) after `edit`
 /// (which returns false to drop the person).
 fn score(truth: &[TruthFrame], edit: impl Fn(usize, &mut PosePerson) -> bool) -> Report {
     let frame = |(i, tf): (usize, &TruthFrame)| {
         let persons: Vec<PosePerson> = (tf.persons.iter())
             .filter_map(|t| {
-                let (id, score, height_m, root) = (t.gt_id, 0.9, t.height_m, t.root);
-                let keypoints3d = t.keypoints3d.as_slice().try_into().unwrap();
-                let mut p = PosePerson {
-                    id,
-                    score,
-                    height_m,
-                    height_sd_m: 0.0,
-                    root,
-                    keypoints3d,
-                    keypoints_conf: [0.9; 17],
-                    t_first_seen: 0.0,
-                };
+                let mut p = pose_of(t);
                 edit(i, &mut p).then_some(p)
             })
             .collect();
@@ -192,18 +195,7 @@ fn a_second_track_on_a_tracked_person_is_a_duplicate() {
     // Person 1 tracked twice in frames 3..6: the copy 5 cm off.
     let poses: Vec<PoseFrame> = (t.iter().enumerate())
         .map(|(i, tf)| {
-            let mut persons: Vec<PosePerson> = (tf.persons.iter())
-                .map(|p| PosePerson {
-                    id: p.gt_id,
-                    score: 0.9,
-                    height_m: p.height_m,
-                    height_sd_m: 0.0,
-                    root: p.root,
-                    keypoints3d: p.keypoints3d.as_slice().try_into().unwrap(),
-                    keypoints_conf: [0.9; 17],
-                    t_first_seen: 0.0,
-                })
-                .collect();
+            let mut persons: Vec<PosePerson> = (tf.persons.iter()).map(pose_of).collect();
             if (3..6).contains(&i) {
                 let mut copy = persons[0].clone();
                 copy.id = 9;
