@@ -44,16 +44,7 @@ fn truth() -> Vec<TruthFrame> {
 
 /// The prediction that is exactly truth person `t` (id = gt_id).
 fn pose_of(t: &TruthPerson) -> PosePerson {
-    PosePerson {
-        id: t.gt_id,
-        score: 0.9,
-        height_m: t.height_m,
-        height_sd_m: 0.0,
-        root: t.root,
-        keypoints3d: t.keypoints3d.as_slice().try_into().unwrap(),
-        keypoints_conf: [0.9; 17],
-        t_first_seen: 0.0,
-    }
+    t.as_pose(t.gt_id)
 }
 
 /// Scores predictions made from the truth (id = gt_id) after `edit`

@@ -600,17 +600,7 @@ mod tests {
         let scene = generate(Scenario::Distorted, 2, 1.0);
         let frame = |t: &TruthFrame| {
             let live = t.persons.iter().filter(|p| p.in_view);
-            let persons: Vec<PosePerson> = (live.map(|p| PosePerson {
-                id: p.gt_id + 10,
-                score: 0.9,
-                height_m: p.height_m,
-                height_sd_m: 0.0,
-                root: p.root,
-                keypoints3d: p.keypoints3d.as_slice().try_into().unwrap(),
-                keypoints_conf: [0.9; 17],
-                t_first_seen: 0.0,
-            }))
-            .collect();
+            let persons: Vec<PosePerson> = live.map(|p| p.as_pose(p.gt_id + 10)).collect();
             PoseFrame {
                 frame: t.frame,
                 t: t.t,

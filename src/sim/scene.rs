@@ -64,6 +64,23 @@ fn scripted() -> String {
     "scripted".into()
 }
 
+#[cfg(test)]
+impl TruthPerson {
+    /// The prediction that is exactly this person, under track id `id`.
+    pub(crate) fn as_pose(&self, id: u32) -> crate::formats::PosePerson {
+        crate::formats::PosePerson {
+            id,
+            score: 0.9,
+            height_m: self.height_m,
+            height_sd_m: 0.0,
+            root: self.root,
+            keypoints3d: self.keypoints3d.as_slice().try_into().unwrap(),
+            keypoints_conf: [0.9; 17],
+            t_first_seen: 0.0,
+        }
+    }
+}
+
 /// Every person present in the scene at one instant (in view or not).
 #[derive(Serialize, Deserialize, Clone, Debug)]
 pub struct TruthFrame {
