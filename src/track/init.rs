@@ -320,38 +320,35 @@ impl HeightEstimator {
         }
     }
 
-    /// Standard uncertainty of [`HeightEstimator::estimate`], m: the
-    /// median's standard error (1.2533 sigma / sqrt(n), sigma from the
-    /// samples' median absolute deviation, at least SAMPLE_SD_MIN_M)
-    /// combined with the eye height's own spread at a given stature; the
-    /// adult population's spread without samples, or when the median lies
-    /// outside `[lo, hi]` (the estimate is then the clamp, not a measurement).
-    pub fn uncertainty(&mut self, lo: f64, hi: f64) -> f64 {
-        let m = match self.estimate(f64::NEG_INFINITY, f64::INFINITY) {
-            Some(m) if (lo..=hi).contains(&m) => m,
-            _ => return ADULT_STATURE_SD_M,
+    /// The stature, m: the median of the samples clamped to `[lo, hi]`
+    /// (None without samples), and its standard uncertainty: the median's
+    /// standard error (1.2533 sigma / sqrt(n), sigma from the samples'
+    /// median absolute deviation, at least SAMPLE_SD_MIN_M) combined with
+    /// the eye height's own spread at a given stature; the adult
+    /// population's spread without samples, or when the median lies
+    /// outside `[lo, hi]` (the stature is then the clamp, not a measurement).
+    pub fn measure(&mut self, lo: f64, hi: f64) -> (Option<f64>, f64) {
+        let Some(m) = median(&mut self.scratch, self.samples.iter().copied()) else {
+            return (None, ADULT_STATURE_SD_M);
         };
-        self.scratch.clear();
-        self.scratch
-            .extend(self.samples.iter().map(|s| (s - m).abs()));
-        let mid = self.scratch.len() / 2;
-        let (_, mad, _) = self.scratch.select_nth_unstable_by(mid, f64::total_cmp);
-        let sigma = (1.4826 * *mad).max(SAMPLE_SD_MIN_M);
-        let se = 1.2533 * sigma / (self.samples.len() as f64).sqrt();
-        se.hypot(HEIGHT_RATIO_SD_M)
-    }
-
-    /// Median of the samples, clamped to `[lo, hi]`; None without samples.
-    pub fn estimate(&mut self, lo: f64, hi: f64) -> Option<f64> {
-        if self.samples.is_empty() {
-            return None;
+        if !(lo..=hi).contains(&m) {
+            return (Some(m.clamp(lo, hi)), ADULT_STATURE_SD_M);
         }
-        self.scratch.clear();
-        self.scratch.extend_from_slice(&self.samples);
-        let mid = self.scratch.len() / 2;
-        let (_, m, _) = self.scratch.select_nth_unstable_by(mid, f64::total_cmp);
-        Some(m.clamp(lo, hi))
+        let deviations = self.samples.iter().map(|s| (s - m).abs());
+        let mad = median(&mut self.scratch, deviations).expect("samples");
+        let sigma = (1.4826 * mad).max(SAMPLE_SD_MIN_M);
+        let se = 1.2533 * sigma / (self.samples.len() as f64).sqrt();
+        (Some(m), se.hypot(HEIGHT_RATIO_SD_M))
     }
+}
+
+/// The median (upper middle element) of `values`, sorted in `scratch`
+/// (no allocation within its capacity); None without values.
+fn median(scratch: &mut Vec<f64>, values: impl Iterator<Item = f64>) -> Option<f64> {
+    scratch.clear();
+    scratch.extend(values);
+    let mid = scratch.len() / 2;
+    (!scratch.is_empty()).then(|| *scratch.select_nth_unstable_by(mid, f64::total_cmp).1)
 }
 
 fn point_in_image(cam: &Camera, p: DVec3) -> bool {
@@ -505,35 +502,35 @@ mod tests {
     #[test]
     fn height_estimator_is_a_robust_frozen_median() {
         let mut e = HeightEstimator::new(5);
-        assert_eq!(e.estimate(1.4, 2.1), None);
+        assert_eq!(e.measure(1.4, 2.1).0, None);
         for s in [Some(1.80), Some(1.82), None, Some(3.5), Some(1.78)] {
             e.add(s);
         }
         assert!(e.is_frozen());
         e.add(Some(1.2));
-        assert_eq!(e.estimate(1.4, 2.1), Some(1.82));
+        assert_eq!(e.measure(1.4, 2.1).0, Some(1.82));
         let mut f = HeightEstimator::new(3);
         f.add(Some(0.9));
-        assert_eq!(f.estimate(1.4, 2.1), Some(1.4), "clamped");
+        assert_eq!(f.measure(1.4, 2.1).0, Some(1.4), "clamped");
     }
 
     #[test]
     fn height_uncertainty_shrinks_with_agreeing_samples_to_the_tables_spread() {
         let mut e = HeightEstimator::new(100);
         assert_eq!(
-            e.uncertainty(1.4, 2.1),
+            e.measure(1.4, 2.1).1,
             ADULT_STATURE_SD_M,
             "nothing measured"
         );
         e.add(Some(1.80));
-        let one = e.uncertainty(1.4, 2.1);
+        let one = e.measure(1.4, 2.1).1;
         let floor = (1.2533 * SAMPLE_SD_MIN_M).hypot(HEIGHT_RATIO_SD_M);
         assert!((one - floor).abs() < 1e-12, "one sample: {one}");
         // Samples +-0.05 m around 1.80: sigma 0.074 (MAD 0.05), n = 40.
         for i in 0..39 {
             e.add(Some(if i % 2 == 0 { 1.75 } else { 1.85 }));
         }
-        let many = e.uncertainty(1.4, 2.1);
+        let many = e.measure(1.4, 2.1).1;
         let expect = (1.2533 * 1.4826 * 0.05 / 40f64.sqrt()).hypot(HEIGHT_RATIO_SD_M);
         assert!((many - expect).abs() < 1e-9, "{many} vs {expect}");
         // However many frames agree, the eye height's spread stays.
@@ -542,9 +539,9 @@ mod tests {
             g.add(Some(1.7));
         }
         assert!(
-            (g.uncertainty(1.4, 2.1) - (1.2533 * 0.02 / 1000f64.sqrt()).hypot(0.015)).abs() < 1e-12
+            (g.measure(1.4, 2.1).1 - (1.2533 * 0.02 / 1000f64.sqrt()).hypot(0.015)).abs() < 1e-12
         );
         // A median outside the clamp is no measurement of the clamped value.
-        assert_eq!(g.uncertainty(1.75, 2.1), ADULT_STATURE_SD_M);
+        assert_eq!(g.measure(1.75, 2.1).1, ADULT_STATURE_SD_M);
     }
 }

@@ -83,7 +83,7 @@ pub struct Track {
     fitted: u32,
     height: HeightEstimator,
     pub height_m: f64,
-    /// Standard uncertainty of `height_m`, m (`HeightEstimator::uncertainty`).
+    /// Standard uncertainty of `height_m`, m (`HeightEstimator::measure`).
     pub height_sd_m: f64,
     pub score: f64,
     /// Camera-frame COCO-17 sites of `q`.
@@ -633,8 +633,9 @@ fn refine_height(
     let sample = (cam.floor.as_ref())
         .and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch));
     t.height.add(sample);
-    t.height_sd_m = t.height.uncertainty(cfg.min_height_m, cfg.max_height_m);
-    if let Some(h) = t.height.estimate(cfg.min_height_m, cfg.max_height_m) {
+    let (stature, sd) = t.height.measure(cfg.min_height_m, cfg.max_height_m);
+    t.height_sd_m = sd;
+    if let Some(h) = stature {
         if (h - t.height_m).abs() > 1e-3 {
             set_stature(t, cam, h);
         }
