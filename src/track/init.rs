@@ -61,14 +61,19 @@ fn is_ear(k: usize) -> bool {
     k == coco::LEFT_EAR || k == coco::RIGHT_EAR
 }
 
+/// Every pair of seen face keypoints, each once.
+fn face_pairs(obs: &Observation) -> impl Iterator<Item = (usize, usize)> + '_ {
+    let seen = |k: usize| obs.conf[k] > 0.0;
+    (0..FACE.len())
+        .flat_map(|n| (n + 1..FACE.len()).map(move |m| (FACE[n], FACE[m])))
+        .filter(move |&(a, b)| seen(a) && seen(b))
+}
+
 /// The seen face pairs that size a head: those with an ear (0.09-0.15 m
 /// apart on the skeleton's face); eyes and nose are too close together for
 /// their pixel noise.
 fn head_pairs(obs: &Observation) -> impl Iterator<Item = (usize, usize)> + '_ {
-    let seen = |k: usize| obs.conf[k] > 0.0;
-    (0..FACE.len())
-        .flat_map(|n| (n + 1..FACE.len()).map(move |m| (FACE[n], FACE[m])))
-        .filter(move |&(a, b)| seen(a) && seen(b) && (is_ear(a) || is_ear(b)))
+    face_pairs(obs).filter(|&(a, b)| is_ear(a) || is_ear(b))
 }
 
 /// The head's depth (m along the optical axis) from the seen face keypoints,
@@ -139,16 +144,13 @@ const DISTINCT_FACES: f64 = 1.0;
 /// its two eyes and as an eye and an ear would move its centre by half a
 /// face.
 fn face_of(obs: &Observation) -> Option<(DVec2, f64)> {
-    let seen = |k: &&usize| obs.conf[**k] > 0.0;
-    let size = (FACE.iter().filter(seen))
-        .flat_map(|&a| {
-            FACE.iter()
-                .filter(seen)
-                .map(move |&b| obs.uv[a].distance(obs.uv[b]))
-        })
+    if FACE.iter().filter(|&&k| obs.conf[k] > 0.0).count() < 3 {
+        return None;
+    }
+    let size = (face_pairs(obs))
+        .map(|(a, b)| obs.uv[a].distance(obs.uv[b]))
         .fold(0.0, f64::max);
-    let centre = mean_seen(obs, &FACE)?;
-    (FACE.iter().filter(seen).count() >= 3).then_some((centre, size.max(5.0)))
+    Some((mean_seen(obs, &FACE)?, size.max(5.0)))
 }
 
 /// Whether two observations show faces apart by more than DISTINCT_FACES
