@@ -47,16 +47,13 @@ fn pose_of(t: &TruthPerson) -> PosePerson {
     t.as_pose(t.gt_id)
 }
 
-/// Scores predictions made from the truth (id = gt_id) after `edit`
-/// (which returns false to drop the person).
-fn score(truth: &[TruthFrame], edit: impl Fn(usize, &mut PosePerson) -> bool) -> Report {
+/// Scores the predictions `persons_of` makes for each truth frame (by index).
+fn score_with(
+    truth: &[TruthFrame],
+    persons_of: impl Fn(usize, &TruthFrame) -> Vec<PosePerson>,
+) -> Report {
     let frame = |(i, tf): (usize, &TruthFrame)| {
-        let persons: Vec<PosePerson> = (tf.persons.iter())
-            .filter_map(|t| {
-                let mut p = pose_of(t);
-                edit(i, &mut p).then_some(p)
-            })
-            .collect();
+        let persons = persons_of(i, tf);
         PoseFrame {
             frame: tf.frame,
             t: tf.t,
@@ -70,6 +67,19 @@ fn score(truth: &[TruthFrame], edit: impl Fn(usize, &mut PosePerson) -> bool) ->
         truth,
         &poses,
     )
+}
+
+/// Scores predictions made from the truth (id = gt_id) after `edit`
+/// (which returns false to drop the person).
+fn score(truth: &[TruthFrame], edit: impl Fn(usize, &mut PosePerson) -> bool) -> Report {
+    score_with(truth, |i, tf| {
+        (tf.persons.iter())
+            .filter_map(|t| {
+                let mut p = pose_of(t);
+                edit(i, &mut p).then_some(p)
+            })
+            .collect()
+    })
 }
 
 fn near(a: f64, b: f64) -> bool {
@@ -184,31 +194,23 @@ fn a_poor_track_of_a_missed_person_is_no_duplicate() {
 fn a_second_track_on_a_tracked_person_is_a_duplicate() {
     let mut t = truth();
     // Person 1 tracked twice in frames 3..6: the copy 5 cm off.
-    let poses: Vec<PoseFrame> = (t.iter().enumerate())
-        .map(|(i, tf)| {
-            let mut persons: Vec<PosePerson> = (tf.persons.iter()).map(pose_of).collect();
-            if (3..6).contains(&i) {
-                let mut copy = persons[0].clone();
-                copy.id = 9;
-                copy.keypoints3d.iter_mut().for_each(|k| k[0] += 0.05);
-                persons.push(copy);
-            }
-            PoseFrame {
-                frame: tf.frame,
-                t: tf.t,
-                count: persons.len(),
-                persons,
-            }
-        })
-        .collect();
-    let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
-    let r = evaluate(&cam, &t, &poses);
+    let twice = |i: usize, tf: &TruthFrame| {
+        let mut persons: Vec<PosePerson> = (tf.persons.iter()).map(pose_of).collect();
+        if (3..6).contains(&i) {
+            let mut copy = persons[0].clone();
+            copy.id = 9;
+            copy.keypoints3d.iter_mut().for_each(|k| k[0] += 0.05);
+            persons.push(copy);
+        }
+        persons
+    };
+    let r = score_with(&t, twice);
     assert_eq!((r.duplicates, r.id_switches, r.matched), (3, 0, 20), "{r}");
     assert!(r.to_string().contains("duplicates      3"), "{r}");
     // With that person out of view (not scored), the copies near them lie
     // beyond the gate of everyone scored: no duplicate.
     t.iter_mut().for_each(|f| f.persons[0].in_view = false);
-    let r = evaluate(&cam, &t, &poses);
+    let r = score_with(&t, twice);
     assert_eq!(r.duplicates, 0, "{r}");
 }
 
