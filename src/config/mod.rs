@@ -189,7 +189,9 @@ pub struct TrackingConfig {
     pub personalize_skeleton: bool,
     /// false: new skeletons start 3 m in front of the camera (paper ablation).
     pub localize_init: bool,
-    /// Detection score a new person needs (the paper's alpha).
+    /// Detection score a new person needs (the paper's alpha; 0.4 rather
+    /// than the paper's 0.5, which keeps people seen from the chest up
+    /// uncounted for many frames).
     pub birth_score: f64,
     /// Consecutive frames a candidate must be seen before it is confirmed.
     pub birth_frames: u32,
@@ -222,7 +224,7 @@ impl Default for TrackingConfig {
         TrackingConfig {
             personalize_skeleton: true,
             localize_init: true,
-            birth_score: 0.5,
+            birth_score: 0.4,
             birth_frames: 2,
             death_s: 0.25,
             death_frames: None,
