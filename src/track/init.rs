@@ -32,7 +32,7 @@ pub fn torso_2d(obs: &Observation) -> Option<f64> {
 }
 
 /// Both shoulders seen.
-pub fn shoulders_seen(obs: &Observation) -> bool {
+fn shoulders_seen(obs: &Observation) -> bool {
     obs.conf[coco::LEFT_SHOULDER] > 0.0 && obs.conf[coco::RIGHT_SHOULDER] > 0.0
 }
 
@@ -97,9 +97,35 @@ pub fn head_depth(cam: &Camera, skel: &Skeleton, obs: &Observation) -> Option<(f
 
 /// A head that can be sized ([`head_depth`]) and a shoulder: enough to
 /// start a person seen over a seat back.
-pub fn head_and_shoulder_seen(obs: &Observation) -> bool {
+fn head_and_shoulder_seen(obs: &Observation) -> bool {
     let shoulder = obs.conf[coco::LEFT_SHOULDER] > 0.0 || obs.conf[coco::RIGHT_SHOULDER] > 0.0;
     shoulder && head_pairs(obs).next().is_some()
+}
+
+/// What a detection shows that places a new person ([`initial_pose`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Anchor {
+    /// The torso: the mid-hip (ideal pixels) and the torso's 2D length.
+    Torso { hip: DVec2, length: f64 },
+    /// Both shoulders, the hips unseen (a car seat, a desk).
+    Shoulders,
+    /// A head that can be sized and one shoulder (over a seat back).
+    Head,
+}
+
+/// The anchor a detection offers, best first; None when it cannot place
+/// a person (and so starts no track).
+pub fn anchor(obs: &Observation) -> Option<Anchor> {
+    let hip = mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP]);
+    if let (Some(length), Some(hip)) = (torso_2d(obs), hip) {
+        if length > 1.0 {
+            return Some(Anchor::Torso { hip, length });
+        }
+    }
+    if shoulders_seen(obs) {
+        return Some(Anchor::Shoulders);
+    }
+    head_and_shoulder_seen(obs).then_some(Anchor::Head)
 }
 
 /// Number of keypoints seen.
@@ -211,15 +237,15 @@ fn at_depth(cam: &Camera, skel: &Skeleton, uv: DVec2, z: f64, drop: f64) -> DVec
     ray * (z / ray.z) + skel.base * DVec3::Y * drop
 }
 
-/// Initial parameters of a new skeleton (paper 4.2). With `localize` the root
-/// sits on the ray through the 2D mid-hip at depth z = torso * f / torso_2d
-/// (eq. 2-3; the paper's 0.3 H is our skeleton's own torso length, 0.30 H);
-/// with the hips unseen, a torso below the mid-shoulder at the depth of
-/// the shoulder width, or, with one shoulder or none, a torso and the eyes'
-/// height below the face at the depth of its size ([`head_depth`]);
-/// without `localize`, 3 m straight ahead (the paper's ablation). Facing: a
-/// person whose left shoulder appears right of the right shoulder faces the
-/// camera.
+/// Initial parameters of a new skeleton (paper 4.2), by its [`anchor`].
+/// With `localize` the root sits on the ray through the 2D mid-hip at depth
+/// z = torso * f / torso_2d (eq. 2-3; the paper's 0.3 H is our skeleton's
+/// own torso length, 0.30 H); with the hips unseen, a torso below the
+/// mid-shoulder at the depth of the shoulder width, or, with one shoulder,
+/// a torso and the eyes' height below the face at the depth of its size
+/// ([`head_depth`]); without `localize` or an anchor, 3 m straight ahead
+/// (the paper's ablation). Facing: a person whose left shoulder appears
+/// right of the right shoulder faces the camera.
 pub fn initial_pose(
     cam: &Camera,
     skel: &Skeleton,
@@ -232,18 +258,14 @@ pub fn initial_pose(
     }
     let f = 0.5 * (cam.fx + cam.fy);
     let shoulders = [coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER];
-    let both_shoulders = shoulders_seen(obs);
-    let root = match (
-        localize,
-        torso_2d(obs),
-        mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP]),
-    ) {
-        (true, Some(t), Some(hip)) if t > 1.0 => {
-            at_depth(cam, skel, hip, skel.dims.torso * f / t, 0.0)
+    let ahead = DVec3::new(0.0, 0.0, 3.0);
+    let root = match anchor(obs).filter(|_| localize) {
+        Some(Anchor::Torso { hip, length }) => {
+            at_depth(cam, skel, hip, skel.dims.torso * f / length, 0.0)
         }
         // Upper body only (a car seat, a desk): depth from the shoulder
         // width, the root one torso length below the mid-shoulder.
-        (true, None, None) if both_shoulders => {
+        Some(Anchor::Shoulders) => {
             let w2d = obs.uv[shoulders[0]].distance(obs.uv[shoulders[1]]);
             let mid = (obs.uv[shoulders[0]] + obs.uv[shoulders[1]]) * 0.5;
             let z = skel.dims.shoulder_width * f / w2d.max(1.0);
@@ -251,14 +273,14 @@ pub fn initial_pose(
         }
         // A head over a seat back: depth from the face's size, the root
         // the eyes' height above the shoulders and a torso below the face.
-        (true, None, None) => match head_depth(cam, skel, obs) {
+        Some(Anchor::Head) => match head_depth(cam, skel, obs) {
             Some((z, face)) => {
                 let drop = skel.dims.eye_above_shoulder + skel.dims.torso;
                 at_depth(cam, skel, face, z, drop)
             }
-            None => DVec3::new(0.0, 0.0, 3.0),
+            None => ahead,
         },
-        _ => DVec3::new(0.0, 0.0, 3.0),
+        None => ahead,
     };
     q[dof::TX] = root.x;
     q[dof::TY] = root.y;
@@ -408,6 +430,7 @@ mod tests {
     #[test]
     fn initial_root_depth_follows_torso_length() {
         let (cam, _, skel, obs, q) = scene(1.8);
+        assert!(matches!(anchor(&obs), Some(Anchor::Torso { .. })));
         let q0 = initial_pose(&cam, &skel, &obs, true);
         // Upright torso seen at 10 degrees pitch: foreshortening is small.
         assert!(
@@ -433,7 +456,7 @@ mod tests {
         for k in coco::LEFT_HIP..=coco::RIGHT_ANKLE {
             obs.conf[k] = 0.0;
         }
-        assert!(torso_2d(&obs).is_none() && shoulders_seen(&obs));
+        assert!(torso_2d(&obs).is_none() && anchor(&obs) == Some(Anchor::Shoulders));
         let q0 = initial_pose(&cam, &skel, &obs, true);
         let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
@@ -449,7 +472,7 @@ mod tests {
         for k in coco::RIGHT_SHOULDER..NUM_KEYPOINTS {
             over.conf[k] = 0.0;
         }
-        assert!(head_and_shoulder_seen(&over) && !shoulders_seen(&over));
+        assert_eq!(anchor(&over), Some(Anchor::Head));
         let q0 = initial_pose(&cam, &skel, &over, true);
         let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
@@ -474,7 +497,15 @@ mod tests {
         let mut eyes = over;
         eyes.conf[coco::LEFT_EAR] = 0.0;
         eyes.conf[coco::RIGHT_EAR] = 0.0;
-        assert!(head_depth(&cam, &skel, &eyes).is_none() && !head_and_shoulder_seen(&eyes));
+        assert!(head_depth(&cam, &skel, &eyes).is_none() && anchor(&eyes).is_none());
+        // Hips alone place nobody either.
+        let mut hips = obs;
+        for k in 0..NUM_KEYPOINTS {
+            if k != coco::LEFT_HIP && k != coco::RIGHT_HIP {
+                hips.conf[k] = 0.0;
+            }
+        }
+        assert!(anchor(&hips).is_none());
     }
 
     #[test]

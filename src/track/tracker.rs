@@ -504,9 +504,7 @@ impl Tracker {
         // alpha; the lifecycle confirms (counts) them only after that.
         if score < self.track_cfg.keep_score
             || init::seen(&obs) < BIRTH_MIN_KEYPOINTS
-            || !(init::torso_2d(&obs).is_some()
-                || init::shoulders_seen(&obs)
-                || init::head_and_shoulder_seen(&obs))
+            || init::anchor(&obs).is_none()
         {
             return;
         }
