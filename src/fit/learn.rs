@@ -9,7 +9,7 @@
 //! non-singular covariance) is started again at the sample the mixture
 //! explains worst (each restart at another one). Deterministic for a seed.
 
-use super::prior::{Angles, Component, Cov, Mixture, DIM};
+use super::prior::{log_sum_exp, Angles, Component, Cov, Mixture, DIM};
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 
@@ -103,10 +103,8 @@ fn expect(mix: &Mixture, samples: &[Angles], resp: &mut [f64], fit: &mut [f64]) 
         for (c, v) in mix.components.iter().zip(r.iter_mut()) {
             *v = -c.cost(x);
         }
-        let top = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let sum: f64 = r.iter().map(|v| (v - top).exp()).sum();
-        r.iter_mut().for_each(|v| *v = (*v - top).exp() / sum);
-        *f = top + sum.ln();
+        *f = log_sum_exp(r.iter().copied());
+        r.iter_mut().for_each(|v| *v = (*v - *f).exp());
     }
 }
 

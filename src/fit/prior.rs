@@ -169,11 +169,7 @@ impl Mixture {
     /// The mixture's log-density at `x` (log-sum-exp over the components).
     pub fn log_density(&self, x: &Angles) -> f64 {
         let norm = 0.5 * DIM as f64 * std::f64::consts::TAU.ln();
-        let terms: Vec<f64> = (self.components.iter())
-            .map(|c| -c.cost(x) - norm)
-            .collect();
-        let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        top + terms.iter().map(|t| (t - top).exp()).sum::<f64>().ln()
+        log_sum_exp(self.components.iter().map(|c| -c.cost(x))) - norm
     }
 
     pub fn write(&self, comments: &[String]) -> String {
@@ -283,6 +279,16 @@ impl Mixture {
 }
 
 /// The number of the file's last line.
+/// ln(sum(exp(v))) without overflow (shifted by the largest term);
+/// -inf for no terms.
+pub fn log_sum_exp(v: impl Iterator<Item = f64> + Clone) -> f64 {
+    let top = v.clone().fold(f64::NEG_INFINITY, f64::max);
+    if top == f64::NEG_INFINITY {
+        return top;
+    }
+    top + v.map(|t| (t - top).exp()).sum::<f64>().ln()
+}
+
 fn line_of_end(text: &str) -> usize {
     text.lines().count()
 }
@@ -290,6 +296,15 @@ fn line_of_end(text: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn log_sum_exp_neither_overflows_nor_loses_the_small_terms() {
+        let big = log_sum_exp([1000.0, 1000.0].into_iter());
+        assert!((big - (1000.0 + 2f64.ln())).abs() < 1e-12, "{big}");
+        let mixed = log_sum_exp([0.0, (3f64).ln()].into_iter());
+        assert!((mixed - 4f64.ln()).abs() < 1e-12, "{mixed}");
+        assert_eq!(log_sum_exp(std::iter::empty()), f64::NEG_INFINITY);
+    }
 
     fn two() -> Mixture {
         let a = Component::new(0.7, Angles::zeros(), Cov::identity() * 0.04).unwrap();
