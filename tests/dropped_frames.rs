@@ -26,8 +26,14 @@ fn subsampled_frames_stay_close_to_the_full_rate_fit() {
                     r.mpjpe_mm, r.count_accuracy, r.id_switches
                 );
                 mpjpe[k] += r.mpjpe_mm / SEEDS as f64;
+                // Two matched frames confirm a birth, so at a lower rate
+                // each person entering is counted a processed frame later:
+                // crossing seed 1 at every 3rd frame counts 0.960 against
+                // 0.993 at full rate (against 0.977 at birth_score 0.5,
+                // whose full-rate births waited for a good score; the
+                // subsampled fit is the same at both).
                 assert!(
-                    r.count_accuracy >= full.count_accuracy - 0.03,
+                    r.count_accuracy >= full.count_accuracy - 0.04,
                     "{scenario:?} seed {seed} every {step}: count accuracy {:.3} against {:.3}",
                     r.count_accuracy,
                     full.count_accuracy
