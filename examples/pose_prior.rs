@@ -12,8 +12,8 @@
 //! and how likely the prior finds them, also written into the file's
 //! comments).
 
-use glam::{DMat3, DVec3};
-use mocapd::body::{BodyDims, Skeleton, NUM_DOFS};
+use glam::DVec3;
+use mocapd::body::{BodyDims, NUM_DOFS};
 use mocapd::coco::{MIRROR, NUM_KEYPOINTS};
 use mocapd::fit::{ik, learn, prior};
 use mocapd::sim::clips::{Class, CLIPS};
@@ -78,9 +78,7 @@ fn angles_of(part: Part, rng: &mut SmallRng) -> Vec<prior::Angles> {
                 });
                 let dims = BodyDims::from_stature(rng.random_range(1.55..1.95)).scaled(&f);
                 let m = clip.motion(dims.stature).with_body(&dims);
-                let mut skel = Skeleton::new(dims);
-                // Motion capture is y up; the body's rest frame y down.
-                skel.base = DMat3::from_rotation_x(std::f64::consts::PI);
+                let skel = ik::mocap_skeleton(dims);
                 for mirror in [false, true] {
                     let mut q: Option<[f64; NUM_DOFS]> = None;
                     for frame in m.frames.iter().step_by(2) {

@@ -13,9 +13,9 @@
 
 use super::energy::{violation, Mat, Vector};
 use crate::body::skeleton::dof;
-use crate::body::{Pose, Skeleton, NUM_DOFS};
+use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
 use crate::coco::NUM_KEYPOINTS;
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 /// Penalty per radian outside a joint limit, in metres of site error.
 const LIMIT: f64 = 3.0;
@@ -30,6 +30,14 @@ fn pull(d: usize) -> f64 {
         _ if (SPINE..NECK + 3).contains(&d) => 0.03,
         _ => 0.01,
     }
+}
+
+/// A skeleton of `dims` posed in motion capture's frame: y up, where the
+/// body's rest frame is y down.
+pub fn mocap_skeleton(dims: BodyDims) -> Skeleton {
+    let mut skel = Skeleton::new(dims);
+    skel.base = DMat3::from_rotation_x(std::f64::consts::PI);
+    skel
 }
 
 /// The result of one solve.
@@ -160,14 +168,11 @@ fn normal_equations(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::body::BodyDims;
-    use glam::DMat3;
 
     #[test]
     fn recovers_a_pose_from_its_own_sites() {
-        let mut skel = Skeleton::new(BodyDims::from_stature(1.7));
         // Targets y up, as motion capture has them.
-        skel.base = DMat3::from_rotation_x(std::f64::consts::PI);
+        let skel = mocap_skeleton(BodyDims::from_stature(1.7));
         let mut truth = [0.0; NUM_DOFS];
         (truth[dof::TX], truth[dof::TY], truth[dof::TZ]) = (0.4, 0.95, -1.2);
         truth[dof::YAW] = 2.3;

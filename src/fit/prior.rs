@@ -381,7 +381,7 @@ mod tests {
 
     /// Angles of every 10th frame of a held-out clip, by inverse kinematics.
     fn held_out_angles(id: &str) -> Vec<Angles> {
-        use crate::body::{BodyDims, Skeleton};
+        use crate::body::BodyDims;
         use crate::fit::ik;
         use crate::sim::clips::CLIPS;
         let clip = (CLIPS.iter())
@@ -389,8 +389,7 @@ mod tests {
             .unwrap();
         let dims = BodyDims::from_stature(1.75);
         let m = clip.motion(1.75).with_body(&dims);
-        let mut skel = Skeleton::new(dims);
-        skel.base = glam::DMat3::from_rotation_x(std::f64::consts::PI);
+        let skel = ik::mocap_skeleton(dims);
         (m.frames.iter().step_by(10))
             .map(|f| {
                 let mut q = ik::initial(&skel, f);
