@@ -143,10 +143,11 @@ fn nine_people_are_counted_through_the_tracker_to_mqtt_and_can() {
     let err = run(&cfg);
     assert!(!err.contains("more people in view than"), "{err}");
 
-    // The count through the tracker: nine in >= 95 % of the frames. (These
-    // half-body people score 0.3-0.55, so births wait for a frame above
-    // birth_score: at the default 0.4 nine from frame 4, 116 of 120 frames;
-    // at the paper's 0.5 from frame 16, 104.)
+    // The count through the tracker: nine in >= 95 % of the frames, at the
+    // birth_score 0.3 set above. (These half-body people score 0.3-0.55,
+    // so births wait for a frame above birth_score: at the default 0.4
+    // nine from frame 4, 116 of 120 frames; at the paper's 0.5 from frame
+    // 16, 104.)
     let poses = common::daemon::lines(&d.join("poses.jsonl"));
     assert_eq!(poses.len(), 120);
     let counts: Vec<u64> = poses.iter().map(|p| p["count"].as_u64().unwrap()).collect();

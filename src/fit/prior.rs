@@ -278,7 +278,6 @@ impl Mixture {
     }
 }
 
-/// The number of the file's last line.
 /// ln(sum(exp(v))) without overflow (shifted by the largest term);
 /// -inf for no terms.
 pub fn log_sum_exp(v: impl Iterator<Item = f64> + Clone) -> f64 {
@@ -289,6 +288,7 @@ pub fn log_sum_exp(v: impl Iterator<Item = f64> + Clone) -> f64 {
     top + v.map(|t| (t - top).exp()).sum::<f64>().ln()
 }
 
+/// The number of the file's last line.
 fn line_of_end(text: &str) -> usize {
     text.lines().count()
 }
