@@ -238,19 +238,20 @@ fn at_depth(cam: &Camera, skel: &Skeleton, uv: DVec2, z: f64, drop: f64) -> DVec
 }
 
 /// Initial parameters of a new skeleton (paper 4.2), by its [`anchor`].
-/// With `localize` the root sits on the ray through the 2D mid-hip at depth
+/// By the torso the root sits on the ray through the 2D mid-hip at depth
 /// z = torso * f / torso_2d (eq. 2-3; the paper's 0.3 H is our skeleton's
-/// own torso length, 0.30 H); with the hips unseen, a torso below the
-/// mid-shoulder at the depth of the shoulder width, or, with one shoulder,
-/// a torso and the eyes' height below the face at the depth of its size
-/// ([`head_depth`]); without `localize` or an anchor, 3 m straight ahead
-/// (the paper's ablation). Facing: a person whose left shoulder appears
-/// right of the right shoulder faces the camera.
+/// own torso length, 0.30 H); by the shoulders (hips unseen), a torso
+/// below the mid-shoulder at the depth of the shoulder width; by the head
+/// (one shoulder), a torso and the eyes' height below the face at the
+/// depth of its size ([`head_depth`]); without an anchor (the paper's
+/// ablation without localisation), 3 m straight ahead. Facing: a person
+/// whose left shoulder appears right of the right shoulder faces the
+/// camera.
 pub fn initial_pose(
     cam: &Camera,
     skel: &Skeleton,
     obs: &Observation,
-    localize: bool,
+    anchor: Option<Anchor>,
 ) -> [f64; NUM_DOFS] {
     let mut q = [0.0; NUM_DOFS];
     for (d, v) in q.iter_mut().enumerate() {
@@ -259,7 +260,7 @@ pub fn initial_pose(
     let f = 0.5 * (cam.fx + cam.fy);
     let shoulders = [coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER];
     let ahead = DVec3::new(0.0, 0.0, 3.0);
-    let root = match anchor(obs).filter(|_| localize) {
+    let root = match anchor {
         Some(Anchor::Torso { hip, length }) => {
             at_depth(cam, skel, hip, skel.dims.torso * f / length, 0.0)
         }
@@ -431,7 +432,7 @@ mod tests {
     fn initial_root_depth_follows_torso_length() {
         let (cam, _, skel, obs, q) = scene(1.8);
         assert!(matches!(anchor(&obs), Some(Anchor::Torso { .. })));
-        let q0 = initial_pose(&cam, &skel, &obs, true);
+        let q0 = initial_pose(&cam, &skel, &obs, anchor(&obs));
         // Upright torso seen at 10 degrees pitch: foreshortening is small.
         assert!(
             (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ] < 0.03,
@@ -440,12 +441,12 @@ mod tests {
             q[dof::TZ]
         );
         assert_eq!(q0[dof::YAW], 0.0, "faces the camera");
-        let q1 = initial_pose(&cam, &skel, &obs, false);
+        let q1 = initial_pose(&cam, &skel, &obs, None);
         assert_eq!((q1[dof::TX], q1[dof::TY], q1[dof::TZ]), (0.0, 0.0, 3.0));
         let mut back = obs;
         back.uv.swap(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER);
         assert!(
-            initial_pose(&cam, &skel, &back, true)[dof::YAW] > 3.0,
+            initial_pose(&cam, &skel, &back, anchor(&back))[dof::YAW] > 3.0,
             "seen from behind"
         );
     }
@@ -457,7 +458,7 @@ mod tests {
             obs.conf[k] = 0.0;
         }
         assert!(torso_2d(&obs).is_none() && anchor(&obs) == Some(Anchor::Shoulders));
-        let q0 = initial_pose(&cam, &skel, &obs, true);
+        let q0 = initial_pose(&cam, &skel, &obs, anchor(&obs));
         let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
         let root_err = DVec3::new(q0[0] - q[0], q0[1] - q[1], q0[2] - q[2]).length();
@@ -473,7 +474,7 @@ mod tests {
             over.conf[k] = 0.0;
         }
         assert_eq!(anchor(&over), Some(Anchor::Head));
-        let q0 = initial_pose(&cam, &skel, &over, true);
+        let q0 = initial_pose(&cam, &skel, &over, anchor(&over));
         let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
         let root_err = DVec3::new(q0[0] - q[0], q0[1] - q[1], q0[2] - q[2]).length();

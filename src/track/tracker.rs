@@ -502,12 +502,12 @@ impl Tracker {
         // Design: candidates start from any kept detection, so a person
         // entering the image is already tracked when their score passes
         // alpha; the lifecycle confirms (counts) them only after that.
-        if score < self.track_cfg.keep_score
-            || init::seen(&obs) < BIRTH_MIN_KEYPOINTS
-            || init::anchor(&obs).is_none()
-        {
+        if score < self.track_cfg.keep_score || init::seen(&obs) < BIRTH_MIN_KEYPOINTS {
             return;
         }
+        let Some(anchor) = init::anchor(&obs) else {
+            return;
+        };
         if self.over_a_track(j, nd) {
             self.stats.births_refused_overlap += 1;
             return;
@@ -530,7 +530,8 @@ impl Tracker {
         // Too soon to tell a foot's contact: either may touch.
         t.feet.update(self.clock, &obs, torso);
         refine_height(&self.cam, cfg, t, &obs, [true; 2]);
-        let q0 = init::initial_pose(&self.cam, &t.skel, &obs, cfg.localize_init);
+        let placed = Some(anchor).filter(|_| cfg.localize_init);
+        let q0 = init::initial_pose(&self.cam, &t.skel, &obs, placed);
         let prob = Problem {
             skel: &t.skel,
             cam: &self.cam,
