@@ -99,16 +99,17 @@ fn frame(cam: &Camera, n: usize) -> Vec<DetPerson> {
     out
 }
 
+/// At the defaults, the learned pose prior on (its file is parsed once, in
+/// the warm-up).
 #[test]
 fn tracker_step_does_not_allocate_after_warm_up() {
     two_people_tracked_without_allocating(CONFIG);
 }
 
-/// The same with the learned pose prior on (its file is parsed once, in
-/// the warm-up).
+/// The same with the learned pose prior off.
 #[test]
-fn the_learned_prior_does_not_allocate_either() {
-    two_people_tracked_without_allocating(&format!("{CONFIG}\n[fit]\nw_prior = 0.05\n"));
+fn without_the_learned_prior_either() {
+    two_people_tracked_without_allocating(&format!("{CONFIG}\n[fit]\nw_prior = 0.0\n"));
 }
 
 fn two_people_tracked_without_allocating(config: &str) {

@@ -285,7 +285,7 @@ impl Default for FitConfig {
             w_accel: 0.03,
             w_pose: 3.0,
             w_floor: 0.3,
-            w_prior: 0.0,
+            w_prior: 0.05,
             solver: "gauss-newton".into(),
         }
     }
@@ -709,17 +709,17 @@ mod tests {
     }
 
     #[test]
-    fn the_learned_prior_is_off_by_default_and_its_weight_checked() {
+    fn the_learned_prior_is_on_by_default_and_its_weight_checked() {
         let c = Config::from_toml(MIN, "t.toml").unwrap();
-        assert_eq!(c.fit.w_prior, 0.0);
+        assert_eq!(c.fit.w_prior, 0.05);
         let text = format!("{MIN}[fit]\nw_prior = -0.1\n");
         let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
         assert!(
             e.contains("fit.w_prior = -0.1 must be a finite number >= 0"),
             "{e}"
         );
-        let on = format!("{MIN}[fit]\nw_prior = 0.05\n");
-        assert_eq!(Config::from_toml(&on, "t.toml").unwrap().fit.w_prior, 0.05);
+        let off = format!("{MIN}[fit]\nw_prior = 0.0\n");
+        assert_eq!(Config::from_toml(&off, "t.toml").unwrap().fit.w_prior, 0.0);
     }
 
     #[test]

@@ -66,6 +66,13 @@ const DT_RANGE: (f64, f64) = (1e-3, 1.0);
 /// prediction error of a constant-velocity model grows with the interval,
 /// so the prior relaxes where frames were dropped.
 const ACCEL_DT_EXPONENT: i32 = 2;
+/// The learned pose prior weighs a fit only when at least this many of the
+/// 17 keypoints are seen. Over a person seen in part its modes moved the
+/// unseen limbs and the root went with them: the kiosk's half-hidden
+/// dancer drifted 1 m away in depth and was born again (9 ID switches over
+/// six seeds), and the car's occupants, seen from the chest up, were fitted
+/// worse. Chosen on the bench's tuning part (13, 15, 16, 17 and a ramp).
+const PRIOR_MIN_KEYPOINTS: usize = 16;
 
 /// One tracked person.
 #[derive(Debug, Clone)]
@@ -435,11 +442,14 @@ impl Tracker {
 
     /// Fits track `i` to its matched observation and refines its height.
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
-        let w = weights(
+        let mut w = weights(
             &self.fit_cfg,
             self.tracks[i].pred_size * obs.raw_scale(),
             self.dt,
         );
+        if init::seen(obs) < PRIOR_MIN_KEYPOINTS {
+            w.w_prior = 0.0;
+        }
         let iterations = self.fit_cfg.iterations;
         self.stats.fitted_last_step += 1;
         let t = &mut self.tracks[i];
