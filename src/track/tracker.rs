@@ -838,6 +838,47 @@ mod tests {
         assert!(err < 0.12, "upper arm off by {err:.3} m");
     }
 
+    /// The learned prior weighs the fits of people seen nearly whole and
+    /// leaves those seen in part (here without knees and ankles: 13
+    /// keypoints) exactly as without it.
+    #[test]
+    fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
+        let scene = generate(Scenario::Walk, 1, 1.0);
+        let legs = [
+            coco::LEFT_KNEE,
+            coco::RIGHT_KNEE,
+            coco::LEFT_ANKLE,
+            coco::RIGHT_ANKLE,
+        ];
+        let sites = |w_prior: f64, cut_legs: bool| {
+            let text = format!("{}\n[fit]\nw_prior = {w_prior:?}\n", scene.camera_toml);
+            let cfg = Config::from_toml(&text, "scene").unwrap();
+            let mut tracker = Tracker::new(&cfg);
+            for frame in &scene.detections[..60] {
+                let mut persons = frame.persons.clone();
+                for p in persons.iter_mut().filter(|_| cut_legs) {
+                    for k in legs {
+                        p.keypoints[k][2] = 0.0;
+                    }
+                }
+                tracker.step(frame.t, &persons);
+            }
+            let out: Vec<DVec3> = (tracker.confirmed()).flat_map(|t| t.sites).collect();
+            assert!(!out.is_empty(), "someone is tracked");
+            out
+        };
+        let moved = |a: &[DVec3], b: &[DVec3]| {
+            assert_eq!(a.len(), b.len());
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| p.distance(*q))
+                .fold(0.0, f64::max)
+        };
+        let whole = moved(&sites(0.05, false), &sites(0.0, false));
+        assert!(whole > 1e-3, "the prior moved a whole person by {whole} m");
+        assert_eq!(moved(&sites(0.05, true), &sites(0.0, true)), 0.0);
+    }
+
     /// The kiosk's dancer is hidden behind the striker in front of them for
     /// stretches longer than death_s: kept while hidden and taken back under
     /// the same id (seed 2), by the second chance where the gated
