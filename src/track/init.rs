@@ -24,11 +24,17 @@ pub fn mean_seen(obs: &Observation, ks: &[usize]) -> Option<DVec2> {
     (n > 0.0).then(|| s / n)
 }
 
-/// 2D torso length (mid-shoulder to mid-hip, ideal pixels), if both ends are seen.
-pub fn torso_2d(obs: &Observation) -> Option<f64> {
+/// The torso's ends in the image: the mid-shoulder and the mid-hip (ideal
+/// pixels), if both are seen.
+fn torso_ends(obs: &Observation) -> Option<(DVec2, DVec2)> {
     let sh = mean_seen(obs, &[coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER])?;
     let hip = mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP])?;
-    Some(sh.distance(hip))
+    Some((sh, hip))
+}
+
+/// 2D torso length (mid-shoulder to mid-hip, ideal pixels), if both ends are seen.
+pub fn torso_2d(obs: &Observation) -> Option<f64> {
+    torso_ends(obs).map(|(sh, hip)| sh.distance(hip))
 }
 
 /// Both shoulders seen.
@@ -116,8 +122,8 @@ pub enum Anchor {
 /// The anchor a detection offers, best first; None when it cannot place
 /// a person (and so starts no track).
 pub fn anchor(obs: &Observation) -> Option<Anchor> {
-    let hip = mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP]);
-    if let (Some(length), Some(hip)) = (torso_2d(obs), hip) {
+    if let Some((sh, hip)) = torso_ends(obs) {
+        let length = sh.distance(hip);
         if length > 1.0 {
             return Some(Anchor::Torso { hip, length });
         }

@@ -856,9 +856,11 @@ mod tests {
             let mut tracker = Tracker::new(&cfg);
             for frame in &scene.detections[..60] {
                 let mut persons = frame.persons.clone();
-                for p in persons.iter_mut().filter(|_| cut_legs) {
-                    for k in legs {
-                        p.keypoints[k][2] = 0.0;
+                if cut_legs {
+                    for p in &mut persons {
+                        for k in legs {
+                            p.keypoints[k][2] = 0.0;
+                        }
                     }
                 }
                 tracker.step(frame.t, &persons);
