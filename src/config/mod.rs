@@ -261,6 +261,9 @@ pub struct FitConfig {
     pub w_limits: f64,
     /// Acceleration weight (the paper's w_A).
     pub w_accel: f64,
+    /// The acceleration weight of the root's depth (along the optical
+    /// axis), as a fraction of `w_accel`'s.
+    pub accel_depth: f64,
     /// Weight of the pull towards a neutral standing posture.
     pub w_pose: f64,
     /// Weight of the foot-contact term (used when the floor plane is known).
@@ -283,6 +286,7 @@ impl Default for FitConfig {
             sigma_min_px: 4.0,
             w_limits: 0.1,
             w_accel: 0.03,
+            accel_depth: 1.0,
             w_pose: 3.0,
             w_floor: 0.3,
             w_prior: 0.05,
@@ -529,6 +533,7 @@ impl Config {
         for (k, v) in [
             ("fit.w_limits", f.w_limits),
             ("fit.w_accel", f.w_accel),
+            ("fit.accel_depth", f.accel_depth),
             ("fit.w_pose", f.w_pose),
             ("fit.w_floor", f.w_floor),
             ("fit.w_prior", f.w_prior),
@@ -706,6 +711,21 @@ mod tests {
         }
         let text = format!("{MIN}[tracking]\nocclusion_s = 0.0\n");
         assert!(Config::from_toml(&text, "t.toml").is_ok(), "0 turns it off");
+    }
+
+    #[test]
+    fn the_depth_share_of_the_acceleration_weight_is_one_by_default_and_checked() {
+        let c = Config::from_toml(MIN, "t.toml").unwrap();
+        assert_eq!(c.fit.accel_depth, 1.0);
+        let text = format!("{MIN}[fit]\naccel_depth = -0.5\n");
+        let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
+        assert!(
+            e.contains("fit.accel_depth = -0.5 must be a finite number >= 0"),
+            "{e}"
+        );
+        let loose = format!("{MIN}[fit]\naccel_depth = 0.12\n");
+        let c = Config::from_toml(&loose, "t.toml").unwrap();
+        assert_eq!(c.fit.accel_depth, 0.12);
     }
 
     #[test]

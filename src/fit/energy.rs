@@ -3,7 +3,8 @@
 //!
 //! E(q) = sum_k c_k (1 - exp(-|proj(site_k(q)) - j_k|^2 / sigma^2))   (fit, eq. 5)
 //!      + w_L sum_d (s_L * violation_d)^2                                (joint limits)
-//!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration)
+//!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration;
+//!        the root's depth's times `fit.accel_depth`)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior)
 //!      + w_P (p_H * (hip_flex_L + hip_flex_R))^2                        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
@@ -107,6 +108,8 @@ pub struct Weights {
     pub sigma_px: f64,
     pub w_limits: f64,
     pub w_accel: f64,
+    /// The root depth's share of `w_accel` (`fit.accel_depth`).
+    pub accel_depth: f64,
     pub w_pose: f64,
     pub w_floor: f64,
     /// The learned prior's weight (`prior::Mixture::learned`); 0 = off.
@@ -265,8 +268,9 @@ impl Problem<'_> {
             (0.0, 0.0)
         };
         let accel = if self.use_accel {
+            let share = if d == dof::TZ { w.accel_depth } else { 1.0 };
             (
-                w.w_accel * accel_scale(d) * accel_scale(d),
+                w.w_accel * share * accel_scale(d) * accel_scale(d),
                 q[d] - self.q_pred[d],
             )
         } else {
@@ -445,6 +449,7 @@ mod tests {
                 sigma_px: 20.0,
                 w_limits: 0.1,
                 w_accel: 0.05,
+                accel_depth: 0.5,
                 w_pose: 0.01,
                 w_floor: 0.3,
                 w_prior: 0.05,

@@ -228,6 +228,7 @@ mod tests {
             sigma_px: 40.0,
             w_limits: 0.1,
             w_accel: 0.05,
+            accel_depth: 1.0,
             w_pose: 0.001,
             w_floor: 0.0,
             w_prior: 0.0,
@@ -303,5 +304,61 @@ mod tests {
         );
         assert!(sg.energy_after < sg.energy_before);
         assert!(sl.energy_after < sg.energy_after, "{sl:?} vs {sg:?}");
+    }
+
+    /// A person 8 m away seen whole, the frame's prediction 0.4 m too far
+    /// along the optical axis: one frame's fit at the default weights moves
+    /// the root 7 % of the way back (depth is seen only through the image's
+    /// size, and the acceleration prior holds it as firmly as the lateral
+    /// position); with `fit.accel_depth = 0.12`, 37 %.
+    #[test]
+    fn accel_depth_lets_the_image_pull_a_wrong_depth_back() {
+        let skel = Skeleton::new(BodyDims::from_stature(1.8));
+        let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let mut truth = [0.0; NUM_DOFS];
+        truth[dof::TZ] = 8.0;
+        let obs = Observation::perfect(&skel, &cam, &truth, 0.9);
+        let mut q_pred = truth;
+        q_pred[dof::TZ] += 0.4;
+        let back = |accel_depth: f64| {
+            let f = crate::config::FitConfig::default();
+            // The torso's 2D length at 8 m, as the tracker sizes the kernel.
+            let torso_px = 600.0 * skel.dims.torso / 8.0;
+            let prob = Problem {
+                skel: &skel,
+                cam: &cam,
+                obs: &obs,
+                q_pred: &q_pred,
+                use_accel: true,
+                w: Weights {
+                    sigma_px: (f.sigma * torso_px).max(f.sigma_min_px),
+                    w_limits: f.w_limits,
+                    w_accel: f.w_accel,
+                    accel_depth,
+                    w_pose: f.w_pose,
+                    w_floor: 0.0,
+                    w_prior: 0.0,
+                },
+                floor: None,
+            };
+            let mut q = q_pred;
+            let schedule = Schedule {
+                iterations: f.iterations,
+                anneal: f.anneal,
+            };
+            fit(
+                &prob,
+                &mut q,
+                schedule,
+                Solver::GaussNewton,
+                &mut Workspace::default(),
+            );
+            (q_pred[dof::TZ] - q[dof::TZ]) / 0.4
+        };
+        let (firm, loose) = (back(1.0), back(0.12));
+        assert!(
+            firm < 0.1 && loose > 0.3,
+            "moved {firm:.2} and {loose:.2} of the way back"
+        );
     }
 }

@@ -613,6 +613,7 @@ fn weights(f: &FitConfig, size_px: f64, dt: f64) -> Weights {
         sigma_px: (f.sigma * size_px).max(f.sigma_min_px),
         w_limits: f.w_limits,
         w_accel: f.w_accel * (REF_DT / dt).powi(ACCEL_DT_EXPONENT),
+        accel_depth: f.accel_depth,
         w_pose: f.w_pose,
         w_floor: f.w_floor,
         w_prior: f.w_prior,
