@@ -1,0 +1,148 @@
+//! The tracker's tests: the radial speed cap, a birth's raised arm, the
+//! learned prior's keypoint gate and a person hidden behind another.
+
+use super::*;
+use crate::sim::{generate, Scenario};
+
+#[test]
+fn only_the_roots_speed_along_the_line_of_sight_is_capped() {
+    let mut q = [0.0; NUM_DOFS];
+    q[dof::TX..=dof::TZ].copy_from_slice(&[0.0, 0.0, 4.0]);
+    let mut vel = [0.0; NUM_DOFS];
+    vel[dof::TX..=dof::TZ].copy_from_slice(&[2.0, 0.5, -9.0]);
+    vel[dof::L_KNEE] = 7.0;
+    cap_radial_speed(&mut vel, &q);
+    assert_eq!(&vel[dof::TX..=dof::TZ], &[2.0, 0.5, -MAX_RADIAL_SPEED]);
+    assert_eq!(vel[dof::L_KNEE], 7.0, "angles untouched");
+    // Off-axis: the component along the ray is capped, the rest kept.
+    q[dof::TX..=dof::TZ].copy_from_slice(&[3.0, 0.0, 4.0]);
+    vel[dof::TX..=dof::TZ].copy_from_slice(&[6.0, 1.0, 8.0]);
+    cap_radial_speed(&mut vel, &q);
+    let v = DVec3::from_slice(&vel[dof::TX..=dof::TZ]);
+    let ray = DVec3::new(0.6, 0.0, 0.8);
+    assert!((v.dot(ray) - MAX_RADIAL_SPEED).abs() < 1e-12, "{v}");
+    assert!((v - ray * v.dot(ray) - DVec3::new(0.0, 1.0, 0.0)).length() < 1e-12);
+    // A walker's speed is left alone.
+    vel[dof::TX..=dof::TZ].copy_from_slice(&[1.2, 0.0, 1.0]);
+    cap_radial_speed(&mut vel, &q);
+    assert_eq!(&vel[dof::TX..=dof::TZ], &[1.2, 0.0, 1.0]);
+}
+
+/// The waver at the wide-angle edge of the distorted scene (seed 1)
+/// holds his left arm out sideways; the depth-mirrored arm, pointing at
+/// the camera, projects almost the same. The track born from his first
+/// detection must have the arm where it is (the annealed birth fit alone
+/// left it mirrored, elbow 0.5 m off, for the whole track).
+#[test]
+fn birth_keeps_a_raised_arm_out_of_its_depth_mirror() {
+    let scene = generate(Scenario::Distorted, 1, 1.0);
+    let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+    let mut tracker = Tracker::new(&cfg);
+    tracker.step(scene.detections[0].t, &scene.detections[0].persons);
+    let truth = scene.truth[0]
+        .persons
+        .iter()
+        .find(|p| p.gt_id == 1)
+        .unwrap();
+    let root = DVec3::from_array(truth.root);
+    let track = tracker
+        .tracks
+        .iter()
+        .filter(|t| t.active)
+        .min_by(|a, b| {
+            let d = |t: &Track| coco::mid_hip(&t.sites).distance(root);
+            d(a).total_cmp(&d(b))
+        })
+        .expect("a track was started");
+    let (sho, elb) = (coco::LEFT_SHOULDER, coco::LEFT_ELBOW);
+    let upper_arm = |s: &[DVec3]| s[elb] - s[sho];
+    let truth_sites: Vec<DVec3> = truth
+        .keypoints3d
+        .iter()
+        .map(|p| DVec3::from_array(*p))
+        .collect();
+    let err = upper_arm(&track.sites).distance(upper_arm(&truth_sites));
+    assert!(err < 0.12, "upper arm off by {err:.3} m");
+}
+
+/// The learned prior weighs the fits of people seen nearly whole and
+/// leaves those seen in part (here without knees and ankles: 13
+/// keypoints) exactly as without it.
+#[test]
+fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
+    let scene = generate(Scenario::Walk, 1, 1.0);
+    let legs = [
+        coco::LEFT_KNEE,
+        coco::RIGHT_KNEE,
+        coco::LEFT_ANKLE,
+        coco::RIGHT_ANKLE,
+    ];
+    let sites = |w_prior: f64, cut_legs: bool| {
+        let text = format!("{}\n[fit]\nw_prior = {w_prior:?}\n", scene.camera_toml);
+        let cfg = Config::from_toml(&text, "scene").unwrap();
+        let mut tracker = Tracker::new(&cfg);
+        for frame in &scene.detections[..60] {
+            let mut persons = frame.persons.clone();
+            if cut_legs {
+                for p in &mut persons {
+                    for k in legs {
+                        p.keypoints[k][2] = 0.0;
+                    }
+                }
+            }
+            tracker.step(frame.t, &persons);
+        }
+        let out: Vec<DVec3> = (tracker.confirmed()).flat_map(|t| t.sites).collect();
+        assert!(!out.is_empty(), "someone is tracked");
+        out
+    };
+    let moved = |a: &[DVec3], b: &[DVec3]| {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f64::max)
+    };
+    let whole = moved(&sites(0.05, false), &sites(0.0, false));
+    assert!(whole > 1e-3, "the prior moved a whole person by {whole} m");
+    assert_eq!(moved(&sites(0.05, true), &sites(0.0, true)), 0.0);
+}
+
+/// The kiosk's dancer is hidden behind the striker in front of them for
+/// stretches longer than death_s: kept while hidden and taken back under
+/// the same id (seed 2), by the second chance where the gated
+/// assignment does not (seed 6), they are counted throughout.
+#[test]
+fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
+    use crate::formats::PoseFrame;
+    use crate::sim::{evaluate, Part};
+    let run = |seed: u64, extra: &str| {
+        let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
+        let text = format!("{}\n{extra}", scene.camera_toml);
+        let cfg = Config::from_toml(&text, "scene").unwrap();
+        let mut stage = crate::stage::Stage::new(&cfg);
+        let poses: Vec<PoseFrame> = (scene.detections.iter())
+            .map(|f| stage.process(f.frame, f.t, &f.persons).clone())
+            .collect();
+        let stats = stage.tracker().stats;
+        (evaluate(&scene.camera(), &scene.truth, &poses), stats)
+    };
+    let (kept, stats) = run(2, "");
+    let (dropped, _) = run(2, "[tracking]\nocclusion_s = 0.0");
+    assert!(stats.hidden > 10, "{stats:?}");
+    assert!(
+        kept.count_accuracy >= 0.96 && kept.id_switches == 0,
+        "{kept}"
+    );
+    assert!(
+        dropped.count_accuracy < kept.count_accuracy - 0.05 && dropped.id_switches > 0,
+        "without it: {dropped}"
+    );
+    assert!(kept.precision > 0.99, "no duplicate: {kept}");
+    let (kept, stats) = run(6, "");
+    assert!(
+        stats.second_chances > 0 && kept.id_switches == 0,
+        "{stats:?} {kept}"
+    );
+    assert!(kept.precision > 0.99, "no duplicate: {kept}");
+}
