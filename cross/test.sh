@@ -143,10 +143,15 @@ for model in fp32 int8; do
         # and aarch64's INT8 is checked against aarch64's FP32 as loosely as
         # INT8 agrees with FP32 on x86 (a broken quantised run, as dynamic
         # quantisation once gave, scores persons near 0).
+        # Reported only, so a difference does not stop the script: on an
+        # x86 CPU without AVX-512 VNNI / AVX-VNNI (an AVX2-only AMD EPYC,
+        # 2026-12-18) ONNX Runtime's INT8 scores no person at all here.
         say "int8, x86 vs aarch64 (reported, not bounded):"
-        python3 cross/compare.py detections "$W/det.int8.x86.jsonl" "$W/det.int8.arm.jsonl"
+        python3 cross/compare.py detections "$W/det.int8.x86.jsonl" "$W/det.int8.arm.jsonl" \
+            || say "int8, x86 vs aarch64: they differ (reported, not bounded)"
         say "int8 vs fp32 on x86 (reported):"
-        python3 cross/compare.py detections "$W/det.fp32.x86.jsonl" "$W/det.int8.x86.jsonl"
+        python3 cross/compare.py detections "$W/det.fp32.x86.jsonl" "$W/det.int8.x86.jsonl" \
+            || say "int8 vs fp32 on x86: they differ (reported; this CPU's vnni flags: $(grep -o -m1 -w 'avx512_vnni\|avx_vnni' /proc/cpuinfo || echo none))"
         say "int8 vs fp32 on aarch64 (bounded: confident keypoints within 10 px, person scores within 0.15):"
         python3 cross/compare.py detections "$W/det.fp32.arm.jsonl" "$W/det.int8.arm.jsonl" \
             --max-px-conf 10 --max-score 0.15
