@@ -1,5 +1,6 @@
-//! The tracker's tests: the radial speed cap, a birth's raised arm, the
-//! learned prior's keypoint gate and a person hidden behind another.
+//! The tracker's tests: the radial speed cap, the depth's share of the
+//! acceleration weight, a birth's raised arm, the learned prior's keypoint
+//! gate and a person hidden behind another.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -26,6 +27,60 @@ fn only_the_roots_speed_along_the_line_of_sight_is_capped() {
     vel[dof::TX..=dof::TZ].copy_from_slice(&[1.2, 0.0, 1.0]);
     cap_radial_speed(&mut vel, &q);
     assert_eq!(&vel[dof::TX..=dof::TZ], &[1.2, 0.0, 1.0]);
+}
+
+/// A person 8 m away seen whole, the frame's prediction 0.4 m too far
+/// along the optical axis: one frame's fit at the tracker's default
+/// weights moves the root 7 % of the way back (depth is seen only through
+/// the image's size, and the acceleration prior holds it as firmly as the
+/// lateral position); with `fit.accel_depth = 0.12`, 37 %.
+#[test]
+fn accel_depth_lets_the_image_pull_a_wrong_depth_back() {
+    let skel = Skeleton::new(BodyDims::from_stature(1.8));
+    let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+    let mut truth = [0.0; NUM_DOFS];
+    truth[dof::TZ] = 8.0;
+    let obs = Observation::perfect(&skel, &cam, &truth, 0.9);
+    let mut q_pred = truth;
+    q_pred[dof::TZ] += 0.4;
+    // The torso's 2D length at 8 m, which sizes the kernel.
+    let torso_px = 600.0 * skel.dims.torso / 8.0;
+    let back = |accel_depth: f64| {
+        let f = FitConfig {
+            accel_depth,
+            ..FitConfig::default()
+        };
+        let prob = Problem {
+            skel: &skel,
+            cam: &cam,
+            obs: &obs,
+            q_pred: &q_pred,
+            use_accel: true,
+            w: Weights {
+                w_prior: 0.0,
+                ..weights(&f, torso_px, REF_DT)
+            },
+            floor: None,
+        };
+        let mut q = q_pred;
+        let schedule = Schedule {
+            iterations: f.iterations,
+            anneal: f.anneal,
+        };
+        fit::fit(
+            &prob,
+            &mut q,
+            schedule,
+            Solver::GaussNewton,
+            &mut Workspace::default(),
+        );
+        (q_pred[dof::TZ] - q[dof::TZ]) / 0.4
+    };
+    let (firm, loose) = (back(1.0), back(0.12));
+    assert!(
+        firm < 0.1 && loose > 0.3,
+        "moved {firm:.2} and {loose:.2} of the way back"
+    );
 }
 
 /// The waver at the wide-angle edge of the distorted scene (seed 1)
