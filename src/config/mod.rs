@@ -262,7 +262,8 @@ pub struct FitConfig {
     /// Acceleration weight (the paper's w_A).
     pub w_accel: f64,
     /// The acceleration weight of the root's depth (along the optical
-    /// axis), as a fraction of `w_accel`'s.
+    /// axis), as a fraction of `w_accel`'s; a person partly behind a nearer
+    /// one keeps at least the full weight.
     pub accel_depth: f64,
     /// Weight of the pull towards a neutral standing posture.
     pub w_pose: f64,
@@ -286,7 +287,7 @@ impl Default for FitConfig {
             sigma_min_px: 4.0,
             w_limits: 0.1,
             w_accel: 0.03,
-            accel_depth: 1.0,
+            accel_depth: 0.12,
             w_pose: 3.0,
             w_floor: 0.3,
             w_prior: 0.05,
@@ -714,18 +715,18 @@ mod tests {
     }
 
     #[test]
-    fn the_depth_share_of_the_acceleration_weight_is_one_by_default_and_checked() {
+    fn the_depth_share_of_the_acceleration_weight_has_a_default_and_is_checked() {
         let c = Config::from_toml(MIN, "t.toml").unwrap();
-        assert_eq!(c.fit.accel_depth, 1.0);
+        assert_eq!(c.fit.accel_depth, 0.12);
         let text = format!("{MIN}[fit]\naccel_depth = -0.5\n");
         let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
         assert!(
             e.contains("fit.accel_depth = -0.5 must be a finite number >= 0"),
             "{e}"
         );
-        let loose = format!("{MIN}[fit]\naccel_depth = 0.12\n");
-        let c = Config::from_toml(&loose, "t.toml").unwrap();
-        assert_eq!(c.fit.accel_depth, 0.12);
+        let firm = format!("{MIN}[fit]\naccel_depth = 1.0\n");
+        let c = Config::from_toml(&firm, "t.toml").unwrap();
+        assert_eq!(c.fit.accel_depth, 1.0);
     }
 
     #[test]

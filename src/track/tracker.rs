@@ -149,6 +149,9 @@ pub struct Tracker {
     det_taken: Vec<bool>,
     /// Per slot: unmatched this frame and hidden behind a nearer person.
     hidden_now: Vec<bool>,
+    /// Per track, this frame: matched, and its predicted box overlaps the
+    /// detection of a nearer matched track (`behind_someone`).
+    overlapped_now: Vec<bool>,
     /// Slots waiting for a second chance, nearest first.
     waiting: Vec<usize>,
     events: Vec<Event>,
@@ -208,6 +211,7 @@ impl Tracker {
             row_match: vec![None; n],
             det_taken: vec![false; MAX_DETECTIONS],
             hidden_now: vec![false; n],
+            overlapped_now: vec![false; n],
             waiting: Vec::with_capacity(n),
             events: Vec::with_capacity(2 * n + 2),
             ws: Workspace::default(),
@@ -296,6 +300,8 @@ impl Tracker {
         // Before any track is updated: every depth is last frame's.
         for i in 0..nt {
             self.hidden_now[i] = self.row_match[i].is_none() && self.hidden(i);
+            self.overlapped_now[i] = self.row_match[i].is_some()
+                && predicted_box(&self.tracks[i]).is_some_and(|b| self.behind_someone(i, b, 0.0));
         }
         for i in 0..nt {
             if !self.tracks[i].active {
@@ -346,7 +352,7 @@ impl Tracker {
                 continue;
             };
             let best = (0..nd)
-                .filter(|&j| !self.det_taken[j] && self.covers(j, pred))
+                .filter(|&j| !self.det_taken[j] && self.covers(j, pred, 0.5))
                 .map(|j| (j, self.cost[i * nd + j]))
                 .filter(|&(_, c)| c <= gate)
                 .min_by(|a, b| a.1.total_cmp(&b.1));
@@ -359,10 +365,10 @@ impl Tracker {
         self.waiting = waiting;
     }
 
-    /// Whether detection `j`'s seen box covers half or more of `area` (or
-    /// the other way round).
-    fn covers(&self, j: usize, area: (DVec2, DVec2)) -> bool {
-        init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(area, b, 0.5))
+    /// Whether detection `j`'s seen box and `area` overlap by `share` of
+    /// the smaller one or more (0: at all).
+    fn covers(&self, j: usize, area: (DVec2, DVec2), share: f64) -> bool {
+        init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(area, b, share))
     }
 
     /// Whether confirmed track `i` is hidden: its predicted box lies half
@@ -375,14 +381,20 @@ impl Tracker {
             return false;
         }
         let speed = DVec3::from_slice(&me.vel[dof::TX..=dof::TZ]).length();
-        let Some(pred) = predicted_box(me).filter(|_| speed < HIDDEN_MAX_SPEED) else {
-            return false;
-        };
+        predicted_box(me)
+            .filter(|_| speed < HIDDEN_MAX_SPEED)
+            .is_some_and(|pred| self.behind_someone(i, pred, 0.5))
+    }
+
+    /// Whether the detection of a track nearer than track `i` and matched
+    /// this frame covers `area` by `share` (`covers`).
+    fn behind_someone(&self, i: usize, area: (DVec2, DVec2), share: f64) -> bool {
+        let me = &self.tracks[i];
         (0..self.tracks.len()).any(|k| {
             let (o, Some(j)) = (&self.tracks[k], self.row_match[k]) else {
                 return false;
             };
-            k != i && o.active && depth(o) < depth(me) && self.covers(j, pred)
+            k != i && o.active && depth(o) < depth(me) && self.covers(j, area, share)
         })
     }
 
@@ -449,6 +461,11 @@ impl Tracker {
         );
         if init::seen(obs) < PRIOR_MIN_KEYPOINTS {
             w.w_prior = 0.0;
+        }
+        if self.overlapped_now[i] {
+            // Partly behind someone nearer, its size is not its own: the
+            // depth keeps the full acceleration weight.
+            w.accel_depth = w.accel_depth.max(1.0);
         }
         let iterations = self.fit_cfg.iterations;
         self.stats.fitted_last_step += 1;
