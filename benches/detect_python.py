@@ -66,6 +66,9 @@ def main():
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = threads
     opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    # As mocapd's session: exact INT8 kernels on x86 without VNNI (the
+    # default u8 x s8 ones saturate there and our INT8 model finds nobody).
+    opts.add_session_config_entry("session.x64quantprecision", "1")
     sess = ort.InferenceSession(model, opts, providers=["CPUExecutionProvider"])
     name = sess.get_inputs()[0].name
     blank = np.zeros((1, size, size, 3), np.int32)

@@ -159,6 +159,10 @@ def session(path, threads):
     so.inter_op_num_threads = 1
     so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
     so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    # Exact INT8 kernels on x86 without VNNI, as mocapd's session: the default
+    # u8 x s8 ones saturate there (the shipped model then scores nobody), which
+    # would make the sweep's scores meaningless on such a machine.
+    so.add_session_config_entry("session.x64quantprecision", "1")
     return ort.InferenceSession(path, so, providers=["CPUExecutionProvider"])
 
 

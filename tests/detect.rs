@@ -104,6 +104,26 @@ fn carphone_man_is_found_every_frame_with_his_face_where_it_is() {
     face_in(&frames[100], (30.0, 22.0, 95.0, 100.0));
 }
 
+/// The INT8 model finds him as the FP32 one does, on any CPU: on x86
+/// without VNNI (AVX2 only) ONNX Runtime's default u8 x s8 kernels
+/// saturate and it found nobody in any frame until the session asked for
+/// its exact kernels.
+#[test]
+fn the_int8_model_finds_the_carphone_man_too() {
+    let cfg = tmp(
+        "int8.toml",
+        "[detector]\nmodel = \"models/movenet_multipose_int8.onnx\"\n",
+    );
+    let frames = detect(&clip("carphone_pristine"), Some(&cfg));
+    let found = frames
+        .iter()
+        .filter(|f| best(f).is_some_and(|p| p.score > 0.3))
+        .count();
+    assert!(found >= 110, "INT8: person found in {found} of 120 frames");
+    face_in(&frames[0], (58.0, 25.0, 120.0, 100.0));
+    face_in(&frames[100], (30.0, 22.0, 95.0, 100.0));
+}
+
 #[test]
 fn bikes_cyclist_is_found_through_his_shot() {
     // bikes.mp4 is a montage of street shots; the cyclist's shot runs from

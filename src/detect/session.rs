@@ -182,6 +182,12 @@ impl Detector {
             .map_err(|e| model_err(e.to_string()))?
             .with_intra_threads(cfg.threads as usize)
             .map_err(|e| model_err(e.to_string()))?
+            // x86 without VNNI (AVX2 only) runs an INT8 model's u8 x s8
+            // products through 16-bit sums that saturate: our INT8 model then
+            // scores nobody. This has ONNX Runtime turn the weights into u8
+            // (u8 x u8 kernels, exact) on such CPUs only; no effect elsewhere.
+            .with_precise_qmm()
+            .map_err(|e| model_err(e.to_string()))?
             .commit_from_file(model)
             .map_err(ort_err)?;
         let (iw, ih) = cfg.input_dims();
