@@ -287,7 +287,7 @@ impl Default for FitConfig {
             sigma_min_px: 4.0,
             w_limits: 0.1,
             w_accel: 0.03,
-            accel_depth: 0.12,
+            accel_depth: 0.25,
             w_pose: 3.0,
             w_floor: 0.3,
             w_prior: 0.05,
@@ -717,7 +717,7 @@ mod tests {
     #[test]
     fn the_depth_share_of_the_acceleration_weight_has_a_default_and_is_checked() {
         let c = Config::from_toml(MIN, "t.toml").unwrap();
-        assert_eq!(c.fit.accel_depth, 0.12);
+        assert_eq!(c.fit.accel_depth, 0.25);
         let text = format!("{MIN}[fit]\naccel_depth = -0.5\n");
         let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
         assert!(

@@ -167,7 +167,7 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
 /// stretches longer than death_s: kept while hidden and taken back under
 /// the same id (seed 2), by the second chance where the gated
 /// assignment does not (seed 6), they are counted throughout. At the
-/// default `fit.accel_depth` (0.12) this also needs the dancer, while
+/// default `fit.accel_depth` (0.25) this also needs the dancer, while
 /// partly behind the striker, to keep the depth's full acceleration
 /// weight: without it their fits from 5-6 keypoints moved in depth, the
 /// velocity coasted the hidden track away and a new id was born (one
