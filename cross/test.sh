@@ -145,7 +145,9 @@ for model in fp32 int8; do
         # quantisation once gave, scores persons near 0).
         # Reported only, so a difference does not stop the script: on an
         # x86 CPU without AVX-512 VNNI / AVX-VNNI (an AVX2-only AMD EPYC,
-        # 2026-12-18) ONNX Runtime's INT8 scores no person at all here.
+        # 2026-12-18) ONNX Runtime's default INT8 kernels scored no person
+        # at all, until the session asked for its exact ones
+        # (src/detect/session.rs); the flags are printed should it recur.
         say "int8, x86 vs aarch64 (reported, not bounded):"
         python3 cross/compare.py detections "$W/det.int8.x86.jsonl" "$W/det.int8.arm.jsonl" \
             || say "int8, x86 vs aarch64: they differ (reported, not bounded)"

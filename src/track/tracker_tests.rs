@@ -31,9 +31,9 @@ fn only_the_roots_speed_along_the_line_of_sight_is_capped() {
 
 /// A person 8 m away seen whole, the frame's prediction 0.4 m too far
 /// along the optical axis: one frame's fit at the tracker's default
-/// weights moves the root 7 % of the way back (depth is seen only through
-/// the image's size, and the acceleration prior holds it as firmly as the
-/// lateral position); with `fit.accel_depth = 0.12`, 37 %.
+/// weights but `fit.accel_depth = 1` moves the root 7 % of the way back
+/// (depth is seen only through the image's size, and the acceleration
+/// prior then holds it as firmly as the lateral position); at 0.12, 37 %.
 #[test]
 fn accel_depth_lets_the_image_pull_a_wrong_depth_back() {
     let skel = Skeleton::new(BodyDims::from_stature(1.8));
