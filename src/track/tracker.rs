@@ -1,7 +1,9 @@
 //! The multi-person tracker: one `step` per frame takes that frame's
 //! detections, associates them with the tracked skeletons (paper 4.3, eq. 4),
 //! fits every matched skeleton (eq. 1), starts candidates from unassigned
-//! detections and ends tracks whose detections vanish (the scene update).
+//! detections, starts a drifted track again from the detection over it
+//! (both in `starts.rs`) and ends tracks whose detections vanish (the scene
+//! update).
 //!
 //! Design: all per-track state lives in slots allocated at start-up (at most
 //! `max_persons`), all per-frame buffers are sized at start-up for
@@ -21,6 +23,9 @@ use crate::config::{Config, FitConfig, TrackingConfig};
 use crate::fit::{self, Ground, Observation, Problem, Schedule, Solver, Weights, Workspace};
 use crate::formats::DetPerson;
 use glam::{DMat2, DVec2, DVec3};
+
+#[path = "starts.rs"]
+mod starts;
 
 /// Detections considered per frame.
 pub const MAX_DETECTIONS: usize = 32;
@@ -122,6 +127,9 @@ pub struct TrackerStats {
     pub second_chances: u64,
     /// Track-frames missed while hidden behind a nearer tracked person.
     pub hidden: u64,
+    /// Tracks started again from a detection over their predicted box (see
+    /// `refind`).
+    pub refound: u64,
     pub swaps_fixed: u64,
     /// Persons fitted (matched or born) in the last step.
     pub fitted_last_step: usize,
@@ -152,6 +160,8 @@ pub struct Tracker {
     /// Per track, this frame: matched, and its predicted box overlaps the
     /// detection of a nearer matched track (`behind_someone`).
     overlapped_now: Vec<bool>,
+    /// Per slot, this frame: the detection it starts again from (`refind`).
+    refound: Vec<Option<usize>>,
     /// Slots waiting for a second chance, nearest first.
     waiting: Vec<usize>,
     events: Vec<Event>,
@@ -212,6 +222,7 @@ impl Tracker {
             det_taken: vec![false; MAX_DETECTIONS],
             hidden_now: vec![false; n],
             overlapped_now: vec![false; n],
+            refound: vec![None; n],
             waiting: Vec::with_capacity(n),
             events: Vec::with_capacity(2 * n + 2),
             ws: Workspace::default(),
@@ -297,6 +308,7 @@ impl Tracker {
             *taken = self.assigner.col_assignment()[j].is_some();
         }
         self.second_chance(nd);
+        self.refind(nd);
         // Before any track is updated: every depth is last frame's.
         for i in 0..nt {
             self.hidden_now[i] = self.row_match[i].is_none() && self.hidden(i);
@@ -308,6 +320,7 @@ impl Tracker {
                 continue;
             }
             let ev = match self.row_match[i] {
+                None if self.refound[i].is_some() => self.take_back(i),
                 Some(j) => {
                     let mut obs = self.obs[j];
                     if self.swapped[i * nd + j] {
@@ -395,23 +408,6 @@ impl Tracker {
                 return false;
             };
             k != i && o.active && depth(o) < depth(me) && self.covers(j, area, share)
-        })
-    }
-
-    /// Whether unassigned detection `j` lies over one a confirmed track took
-    /// this frame (half its box or more): the same person seen twice (a
-    /// detector's repeat), or someone hidden behind them, either way no
-    /// second track; unless the two show faces apart (a rear passenger's
-    /// over the front one's shoulder: `init::distinct_faces`).
-    fn over_a_track(&self, j: usize, nd: usize) -> bool {
-        // row_match, not the assigner's columns: second chances took some.
-        (0..self.tracks.len()).any(|i| {
-            self.row_match[i].is_some_and(|k| {
-                k < nd
-                    && self.tracks[i].life.is_confirmed()
-                    && init::overlapping(&self.obs[j], &self.obs[k])
-                    && !init::distinct_faces(&self.obs[j], &self.obs[k])
-            })
         })
     }
 
@@ -519,107 +515,6 @@ impl Tracker {
             return t.life.on_hidden(self.dt, &self.life);
         }
         t.life.on_miss(self.dt, &self.life)
-    }
-
-    /// Starts a candidate from unassigned detection `j` (of `nd`) if it
-    /// qualifies.
-    fn birth(&mut self, j: usize, nd: usize) {
-        let obs = self.obs[j];
-        let score = self.scores[j];
-        // Design: candidates start from any kept detection, so a person
-        // entering the image is already tracked when their score passes
-        // alpha; the lifecycle confirms (counts) them only after that.
-        if score < self.track_cfg.keep_score || init::seen(&obs) < BIRTH_MIN_KEYPOINTS {
-            return;
-        }
-        let Some(anchor) = init::anchor(&obs) else {
-            return;
-        };
-        if self.over_a_track(j, nd) {
-            self.stats.births_refused_overlap += 1;
-            return;
-        }
-        let Some(i) = self.tracks.iter().position(|t| !t.active) else {
-            self.stats.births_refused_full += 1;
-            return;
-        };
-        let cfg = &self.track_cfg;
-        let t = &mut self.tracks[i];
-        t.height.reset();
-        t.height_m = cfg.default_height_m;
-        t.height_sd_m = ADULT_STATURE_SD_M;
-        set_stature(t, &self.cam, cfg.default_height_m);
-        t.fitted = 0;
-        t.hidden = false;
-        t.feet.reset();
-        let torso = init::person_size_2d(&obs);
-        let size = torso * obs.raw_scale();
-        // Too soon to tell a foot's contact: either may touch.
-        t.feet.update(self.clock, &obs, torso);
-        refine_height(&self.cam, cfg, t, &obs, [true; 2]);
-        let placed = Some(anchor).filter(|_| cfg.localize_init);
-        let q0 = init::initial_pose(&self.cam, &t.skel, &obs, placed);
-        let prob = Problem {
-            skel: &t.skel,
-            cam: &self.cam,
-            obs: &obs,
-            q_pred: &q0,
-            use_accel: false,
-            // The birth fit without the learned prior: its modes hold arms
-            // forward, and from a raised arm's start the annealed fit then
-            // settled in the arm's depth mirror (the distorted scene's
-            // waving person, 0.47 m off); the prior works from the next
-            // frame on.
-            w: Weights {
-                w_prior: 0.0,
-                ..weights(&self.fit_cfg, size, self.dt)
-            },
-            floor: ground(&self.cam, &t.skel, [true; 2]),
-        };
-        // Design: shoulder order tells facing towards or away from the
-        // camera, but not a profile; a fit from each quarter turn, keeping
-        // the lowest energy, avoids the mirrored local minimum.
-        let mut best = (f64::INFINITY, q0);
-        for turn in [0.0, 0.5, -0.5, 1.0] {
-            let mut q = q0;
-            q[dof::YAW] += turn * std::f64::consts::PI;
-            let schedule = Schedule {
-                iterations: self.fit_cfg.birth_iterations,
-                anneal: self.fit_cfg.birth_anneal,
-            };
-            let st = fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
-            if st.energy_after < best.0 {
-                best = (st.energy_after, q);
-            }
-        }
-        // Design: a limb seen along the line of sight has two depth
-        // solutions with the same image (elbow or knee nearer or farther).
-        // The annealed fit above can jump into either; the limbs are fitted
-        // again from the neutral posture with the nominal kernel, which
-        // reaches the solution nearest to it (the smallest articulation that
-        // explains the image), kept unless the data clearly prefer the first.
-        let mut q = best.1;
-        for d in LIMB_DOFS {
-            q[d] = fit::energy::neutral(d);
-        }
-        let schedule = Schedule {
-            iterations: self.fit_cfg.birth_iterations,
-            anneal: 1.0,
-        };
-        let st = fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
-        if st.energy_after > best.0 + LIMB_TIE_ENERGY {
-            q = best.1;
-        }
-        t.skel.forward(&q, &mut self.ws.pose);
-        commit(&self.cam, t, q, &self.ws.pose, self.dt);
-        t.score = score;
-        t.conf = obs.conf;
-        t.t_first_seen = self.last_t.unwrap_or(0.0);
-        t.active = true;
-        self.stats.candidates += 1;
-        let (life, ev) = Lifecycle::spawn(score, &self.life, &mut self.ids);
-        t.life = life;
-        self.events.extend(ev);
     }
 }
 

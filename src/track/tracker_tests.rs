@@ -1,6 +1,6 @@
 //! The tracker's tests: the radial speed cap, the depth's share of the
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
-//! gate and a person hidden behind another.
+//! gate, a person hidden behind another and a drifted track found again.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -205,4 +205,68 @@ fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
         "{stats:?} {kept}"
     );
     assert!(kept.precision > 0.99, "no duplicate: {kept}");
+}
+
+/// A walker tracked for a second whose track is then put 1.9 times too
+/// far along its line of sight (the drift of a half-seen person's depth):
+/// the gate refuses the next detection, and the track starts again from
+/// it under its own id, near its depth before, with no second track.
+#[test]
+fn a_track_drifted_in_depth_is_found_again_under_its_id() {
+    let scene = generate(Scenario::Walk, 1, 0.0);
+    let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+    let mut tracker = Tracker::new(&cfg);
+    let frames = &scene.detections;
+    for f in &frames[..30] {
+        tracker.step(f.t, &f.persons);
+    }
+    let i = (0..tracker.tracks.len())
+        .find(|&i| tracker.tracks[i].active && tracker.tracks[i].life.is_confirmed())
+        .expect("someone is tracked");
+    let (id, before) = (tracker.tracks[i].life.id(), depth(&tracker.tracks[i]));
+    let ids = tracker.ids_allocated();
+    let t = &mut tracker.tracks[i];
+    for d in dof::TX..=dof::TZ {
+        t.q[d] *= 1.9;
+        t.vel[d] = 0.0;
+    }
+    let candidates = tracker.stats.candidates;
+    tracker.step(frames[30].t, &frames[30].persons);
+    let t = &tracker.tracks[i];
+    assert_eq!(t.life.id(), id, "the same id");
+    assert!(t.life.is_confirmed());
+    let after = depth(t);
+    assert!(
+        (after / before - 1.0).abs() < 0.1,
+        "depth {before:.2} m, put at {:.2}, found again at {after:.2}",
+        before * 1.9
+    );
+    assert_eq!(tracker.stats.candidates, candidates, "no second track");
+    assert_eq!(tracker.ids_allocated(), ids);
+    assert_eq!(tracker.stats.refound, 1, "{:?}", tracker.stats);
+}
+
+/// Kiosk seeds 7 and 12 (tuning part): the dancer half hidden behind the
+/// striker is matched from 9-14 keypoints while their track drifts 2 m
+/// too far within a second; refused by the gate, it was born again beside
+/// itself (seed 7: 4 ID switches and 18 duplicate person-frames; seed 12:
+/// 1 and 5). Found again, it keeps its id with no duplicate.
+#[test]
+fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
+    use crate::formats::PoseFrame;
+    use crate::sim::{evaluate, Part};
+    for (seed, switches) in [(7, 1), (12, 0)] {
+        let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
+        let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+        let mut stage = crate::stage::Stage::new(&cfg);
+        let poses: Vec<PoseFrame> = (scene.detections.iter())
+            .map(|f| stage.process(f.frame, f.t, &f.persons).clone())
+            .collect();
+        let stats = stage.tracker().stats;
+        let r = evaluate(&scene.camera(), &scene.truth, &poses);
+        assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
+        assert!(r.id_switches <= switches, "seed {seed}: {r}");
+        assert!(r.count_accuracy >= 0.95, "seed {seed}: {r}");
+        assert!(stats.refound > 0, "seed {seed}: {stats:?}");
+    }
 }

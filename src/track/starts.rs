@@ -1,0 +1,223 @@
+//! Starting a skeleton from one detection: a new candidate from a
+//! detection no track took (a birth), and a confirmed track found again
+//! (`refind`): the person is where the track's predicted box lies, but the
+//! track's depth or posture drifted beyond the association gate, so it
+//! starts afresh from the detection under its own id rather than a second
+//! track being born over the person. Both fit the same way (`fresh_pose`).
+
+use super::*;
+
+/// A track found again keeps its fresh fit only if the fit's depth lies
+/// within this factor of its placement's and of the track's own depth:
+/// the anchor of a partly seen person can be metres off (a rear passenger's
+/// torso half under the front seat placed them at 12 m instead of 1.9), and
+/// the track then coasts on as missed.
+const REFIND_DEPTH_RATIO: f64 = 2.0;
+
+impl Tracker {
+    /// Gives each confirmed track still unmatched (second chances included)
+    /// the unassigned detection that lies over its predicted box (half of
+    /// the smaller box or more), costs at most SECOND_CHANCE_GATES gates and
+    /// could start a track (`may_start`); the pair that costs least first,
+    /// so a detection over two tracks' boxes goes to the likelier one.
+    /// Seen in the kiosk: a half-hidden dancer's track, matched from a few
+    /// keypoints, drifted 2 m too far in 1 s; the gate then refused the
+    /// dancer's detections and a second track was born on them.
+    pub(super) fn refind(&mut self, nd: usize) {
+        self.refound.fill(None);
+        let gate = SECOND_CHANCE_GATES * self.track_cfg.gate;
+        loop {
+            let best = (0..self.tracks.len())
+                .filter(|&i| {
+                    let t = &self.tracks[i];
+                    t.active
+                        && t.life.is_confirmed()
+                        && self.row_match[i].is_none()
+                        && self.refound[i].is_none()
+                })
+                .filter_map(|i| predicted_box(&self.tracks[i]).map(|b| (i, b)))
+                .flat_map(|(i, b)| (0..nd).map(move |j| (i, b, j)))
+                .filter(|&(_, b, j)| !self.det_taken[j] && self.covers(j, b, 0.5))
+                .map(|(i, _, j)| (i, j, self.cost[i * nd + j]))
+                .filter(|&(_, j, c)| c <= gate && self.may_start(j, nd))
+                .min_by(|a, b| a.2.total_cmp(&b.2));
+            let Some((i, j, _)) = best else {
+                break;
+            };
+            self.refound[i] = Some(j);
+            self.det_taken[j] = true;
+        }
+    }
+
+    /// Starts track `i` again from the detection `refind` gave it; coasts
+    /// it instead when the fresh fit's depth is not believable
+    /// (REFIND_DEPTH_RATIO).
+    pub(super) fn take_back(&mut self, i: usize) -> Option<Event> {
+        let j = self.refound[i]?;
+        let (obs, score) = (self.obs[j], self.scores[j]);
+        let was = self.tracks[i].q[dof::TZ];
+        let believable = |z: f64, z0: f64| {
+            let r = REFIND_DEPTH_RATIO;
+            (z0 / r..=z0 * r).contains(&z) && (was / r..=was * r).contains(&z)
+        };
+        match self.fresh_pose(i, &obs) {
+            Some((q, z0)) if believable(q[dof::TZ], z0) => {
+                self.settle(i, q, &obs, score);
+                self.stats.refound += 1;
+                let dt = self.dt;
+                (self.tracks[i].life).on_hit(score, dt, &self.life, &mut self.ids)
+            }
+            _ => self.coast(i, self.hidden_now[i]),
+        }
+    }
+
+    /// Whether unassigned detection `j` (of `nd`) may start a track
+    /// (`startable`) and is not over a confirmed track's (`over_a_track`).
+    fn may_start(&self, j: usize, nd: usize) -> bool {
+        self.startable(j) && !self.over_a_track(j, nd)
+    }
+
+    /// Whether detection `j` has the score, the keypoints and an anchor to
+    /// place a skeleton by.
+    fn startable(&self, j: usize) -> bool {
+        let obs = &self.obs[j];
+        self.scores[j] >= self.track_cfg.keep_score
+            && init::seen(obs) >= BIRTH_MIN_KEYPOINTS
+            && init::anchor(obs).is_some()
+    }
+
+    /// Whether unassigned detection `j` lies over one a confirmed track took
+    /// this frame (half its box or more): the same person seen twice (a
+    /// detector's repeat), or someone hidden behind them, either way no
+    /// second track; unless the two show faces apart (a rear passenger's
+    /// over the front one's shoulder: `init::distinct_faces`).
+    fn over_a_track(&self, j: usize, nd: usize) -> bool {
+        // row_match, not the assigner's columns: second chances took some.
+        (0..self.tracks.len()).any(|i| {
+            self.row_match[i].is_some_and(|k| {
+                k < nd
+                    && self.tracks[i].life.is_confirmed()
+                    && init::overlapping(&self.obs[j], &self.obs[k])
+                    && !init::distinct_faces(&self.obs[j], &self.obs[k])
+            })
+        })
+    }
+
+    /// Starts a candidate from unassigned detection `j` (of `nd`) if it
+    /// qualifies.
+    pub(super) fn birth(&mut self, j: usize, nd: usize) {
+        // Design: candidates start from any kept detection, so a person
+        // entering the image is already tracked when their score passes
+        // alpha; the lifecycle confirms (counts) them only after that.
+        if !self.startable(j) {
+            return;
+        }
+        if self.over_a_track(j, nd) {
+            self.stats.births_refused_overlap += 1;
+            return;
+        }
+        let Some(i) = self.tracks.iter().position(|t| !t.active) else {
+            self.stats.births_refused_full += 1;
+            return;
+        };
+        let (obs, score) = (self.obs[j], self.scores[j]);
+        let t = &mut self.tracks[i];
+        t.height.reset();
+        t.height_m = self.track_cfg.default_height_m;
+        t.height_sd_m = ADULT_STATURE_SD_M;
+        set_stature(t, &self.cam, t.height_m);
+        let Some((q, _)) = self.fresh_pose(i, &obs) else {
+            return;
+        };
+        self.settle(i, q, &obs, score);
+        let t = &mut self.tracks[i];
+        t.t_first_seen = self.last_t.unwrap_or(0.0);
+        t.active = true;
+        self.stats.candidates += 1;
+        let (life, ev) = Lifecycle::spawn(score, &self.life, &mut self.ids);
+        t.life = life;
+        self.events.extend(ev);
+    }
+
+    /// Fits track `i`'s skeleton afresh to `obs` (None without an anchor):
+    /// placed by the anchor, fitted from each quarter turn, its limbs again
+    /// from the neutral posture; no velocity, feet unknown, a height sample
+    /// taken. Returns the pose, not yet stored (`settle`), and the
+    /// placement's depth.
+    fn fresh_pose(&mut self, i: usize, obs: &Observation) -> Option<([f64; NUM_DOFS], f64)> {
+        let anchor = init::anchor(obs)?;
+        let cfg = &self.track_cfg;
+        let t = &mut self.tracks[i];
+        t.fitted = 0;
+        t.hidden = false;
+        t.feet.reset();
+        let torso = init::person_size_2d(obs);
+        let size = torso * obs.raw_scale();
+        // Too soon to tell a foot's contact: either may touch.
+        t.feet.update(self.clock, obs, torso);
+        refine_height(&self.cam, cfg, t, obs, [true; 2]);
+        let placed = Some(anchor).filter(|_| cfg.localize_init);
+        let q0 = init::initial_pose(&self.cam, &t.skel, obs, placed);
+        let prob = Problem {
+            skel: &t.skel,
+            cam: &self.cam,
+            obs,
+            q_pred: &q0,
+            use_accel: false,
+            // The birth fit without the learned prior: its modes hold arms
+            // forward, and from a raised arm's start the annealed fit then
+            // settled in the arm's depth mirror (the distorted scene's
+            // waving person, 0.47 m off); the prior works from the next
+            // frame on.
+            w: Weights {
+                w_prior: 0.0,
+                ..weights(&self.fit_cfg, size, self.dt)
+            },
+            floor: ground(&self.cam, &t.skel, [true; 2]),
+        };
+        // Design: shoulder order tells facing towards or away from the
+        // camera, but not a profile; a fit from each quarter turn, keeping
+        // the lowest energy, avoids the mirrored local minimum.
+        let mut best = (f64::INFINITY, q0);
+        for turn in [0.0, 0.5, -0.5, 1.0] {
+            let mut q = q0;
+            q[dof::YAW] += turn * std::f64::consts::PI;
+            let schedule = Schedule {
+                iterations: self.fit_cfg.birth_iterations,
+                anneal: self.fit_cfg.birth_anneal,
+            };
+            let st = fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
+            if st.energy_after < best.0 {
+                best = (st.energy_after, q);
+            }
+        }
+        // Design: a limb seen along the line of sight has two depth
+        // solutions with the same image (elbow or knee nearer or farther).
+        // The annealed fit above can jump into either; the limbs are fitted
+        // again from the neutral posture with the nominal kernel, which
+        // reaches the solution nearest to it (the smallest articulation that
+        // explains the image), kept unless the data clearly prefer the first.
+        let mut q = best.1;
+        for d in LIMB_DOFS {
+            q[d] = fit::energy::neutral(d);
+        }
+        let schedule = Schedule {
+            iterations: self.fit_cfg.birth_iterations,
+            anneal: 1.0,
+        };
+        let st = fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
+        if st.energy_after > best.0 + LIMB_TIE_ENERGY {
+            q = best.1;
+        }
+        Some((q, q0[dof::TZ]))
+    }
+
+    /// Stores a fresh pose `q` of track `i` fitted to `obs` (scored `score`).
+    fn settle(&mut self, i: usize, q: [f64; NUM_DOFS], obs: &Observation, score: f64) {
+        let t = &mut self.tracks[i];
+        t.skel.forward(&q, &mut self.ws.pose);
+        commit(&self.cam, t, q, &self.ws.pose, self.dt);
+        t.score = score;
+        t.conf = obs.conf;
+    }
+}
