@@ -51,7 +51,8 @@ impl Tracker {
 
     /// Starts track `i` again from the detection `refind` gave it; coasts
     /// it instead when the fresh fit's depth is not believable
-    /// (REFIND_DEPTH_RATIO).
+    /// (REFIND_DEPTH_RATIO), from its old pose and then at rest (the
+    /// velocity that carried the drift is dropped).
     pub(super) fn take_back(&mut self, i: usize) -> Option<Event> {
         let j = self.refound[i]?;
         let (obs, score) = (self.obs[j], self.scores[j]);

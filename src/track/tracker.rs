@@ -131,7 +131,8 @@ pub struct TrackerStats {
     /// `refind`).
     pub refound: u64,
     pub swaps_fixed: u64,
-    /// Persons fitted (matched or born) in the last step.
+    /// Persons fitted to a matched detection in the last step (births and
+    /// tracks found again, fitted afresh, are not counted).
     pub fitted_last_step: usize,
     /// Candidates started (confirmed or not).
     pub candidates: u64,
