@@ -49,12 +49,11 @@ impl Tracker {
         }
     }
 
-    /// Starts track `i` again from the detection `refind` gave it; coasts
+    /// Starts track `i` again from detection `j`, which `refind` gave it; coasts
     /// it instead when the fresh fit's depth is not believable
     /// (REFIND_DEPTH_RATIO), from its old pose and then at rest (the
     /// velocity that carried the drift is dropped).
-    pub(super) fn take_back(&mut self, i: usize) -> Option<Event> {
-        let j = self.refound[i]?;
+    pub(super) fn take_back(&mut self, i: usize, j: usize) -> Option<Event> {
         let (obs, score) = (self.obs[j], self.scores[j]);
         let was = self.tracks[i].q[dof::TZ];
         let believable = |z: f64, z0: f64| {

@@ -320,9 +320,9 @@ impl Tracker {
             if !self.tracks[i].active {
                 continue;
             }
-            let ev = match self.row_match[i] {
-                None if self.refound[i].is_some() => self.take_back(i),
-                Some(j) => {
+            let ev = match (self.row_match[i], self.refound[i]) {
+                (None, Some(j)) => self.take_back(i, j),
+                (Some(j), _) => {
                     let mut obs = self.obs[j];
                     if self.swapped[i * nd + j] {
                         obs = mirrored(&obs);
@@ -334,7 +334,7 @@ impl Tracker {
                         .life
                         .on_hit(score, dt, &self.life, &mut self.ids)
                 }
-                None => self.coast(i, self.hidden_now[i]),
+                (None, None) => self.coast(i, self.hidden_now[i]),
             };
             self.events.extend(ev);
             if self.tracks[i].life.is_deleted() {

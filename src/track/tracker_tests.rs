@@ -174,21 +174,8 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
 /// switch each in seeds 2 and 6).
 #[test]
 fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
-    use crate::formats::PoseFrame;
-    use crate::sim::{evaluate, Part};
-    let run = |seed: u64, extra: &str| {
-        let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
-        let text = format!("{}\n{extra}", scene.camera_toml);
-        let cfg = Config::from_toml(&text, "scene").unwrap();
-        let mut stage = crate::stage::Stage::new(&cfg);
-        let poses: Vec<PoseFrame> = (scene.detections.iter())
-            .map(|f| stage.process(f.frame, f.t, &f.persons).clone())
-            .collect();
-        let stats = stage.tracker().stats;
-        (evaluate(&scene.camera(), &scene.truth, &poses), stats)
-    };
-    let (kept, stats) = run(2, "");
-    let (dropped, _) = run(2, "[tracking]\nocclusion_s = 0.0");
+    let (kept, stats) = kiosk(2, "");
+    let (dropped, _) = kiosk(2, "[tracking]\nocclusion_s = 0.0");
     assert!(stats.hidden > 10, "{stats:?}");
     assert!(
         kept.count_accuracy >= 0.96 && kept.id_switches == 0,
@@ -199,7 +186,7 @@ fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
         "without it: {dropped}"
     );
     assert!(kept.precision > 0.99, "no duplicate: {kept}");
-    let (kept, stats) = run(6, "");
+    let (kept, stats) = kiosk(6, "");
     assert!(
         stats.second_chances > 0 && kept.id_switches == 0,
         "{stats:?} {kept}"
@@ -253,20 +240,27 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
 /// 1 and 5). Found again, it keeps its id with no duplicate.
 #[test]
 fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
-    use crate::formats::PoseFrame;
-    use crate::sim::{evaluate, Part};
     for (seed, switches) in [(7, 1), (12, 0)] {
-        let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
-        let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
-        let mut stage = crate::stage::Stage::new(&cfg);
-        let poses: Vec<PoseFrame> = (scene.detections.iter())
-            .map(|f| stage.process(f.frame, f.t, &f.persons).clone())
-            .collect();
-        let stats = stage.tracker().stats;
-        let r = evaluate(&scene.camera(), &scene.truth, &poses);
+        let (r, stats) = kiosk(seed, "");
         assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
         assert!(r.id_switches <= switches, "seed {seed}: {r}");
         assert!(r.count_accuracy >= 0.95, "seed {seed}: {r}");
         assert!(stats.refound > 0, "seed {seed}: {stats:?}");
     }
+}
+
+/// Kiosk seed `seed` (tuning part) through the stage with `extra` TOML
+/// appended to its camera config: the evaluation and the tracker's stats.
+fn kiosk(seed: u64, extra: &str) -> (crate::sim::Report, TrackerStats) {
+    use crate::formats::PoseFrame;
+    use crate::sim::{evaluate, Part};
+    let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
+    let text = format!("{}\n{extra}", scene.camera_toml);
+    let cfg = Config::from_toml(&text, "scene").unwrap();
+    let mut stage = crate::stage::Stage::new(&cfg);
+    let poses: Vec<PoseFrame> = (scene.detections.iter())
+        .map(|f| stage.process(f.frame, f.t, &f.persons).clone())
+        .collect();
+    let stats = stage.tracker().stats;
+    (evaluate(&scene.camera(), &scene.truth, &poses), stats)
 }
