@@ -58,6 +58,16 @@ const HIDDEN_MAX_SPEED: f64 = 1.5;
 /// m/s (a jog; people cross the view faster than they close on a camera).
 /// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
 const MAX_RADIAL_SPEED: f64 = 3.0;
+/// The share of its radial (line-of-sight) velocity a track partly behind
+/// someone nearer (`overlapped_now`) keeps per frame of REF_DT. Its depth
+/// is then barely observed, the fit follows the prediction, and whatever
+/// radial velocity the prediction carries sustains itself: in the kiosk a
+/// dancer behind the striker went from 4.3 to 7.1 m in 0.9 s, matched all
+/// along (true 4.4-4.9 m), and was later born again. Decayed (a time
+/// constant of 20 frames, 0.67 s), such a drift runs out sooner; it is not
+/// stopped (the same dancer still reaches 7.3 m).
+/// Tuned on the bench's tuning part: 0.93, 0.95, 0.97 and 1 (none).
+const OVERLAPPED_RADIAL_KEEP: f64 = 0.95;
 /// The frame interval the motion priors were tuned at (30 fps). Velocities
 /// are per second, and the smoothing and the acceleration weight are scaled
 /// from this interval to the actual one, so dropped frames or another frame
@@ -491,6 +501,10 @@ impl Tracker {
         };
         fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
+        if self.overlapped_now[i] {
+            let keep = OVERLAPPED_RADIAL_KEEP.powf(self.dt / REF_DT);
+            map_radial(&mut t.vel, &t.q, |r| r * keep);
+        }
         // Seen face and shoulders are in view, even when the fit puts a
         // shoulder a pixel past the image's edge (a person cut at the chest
         // by the bottom edge would flicker out of the count).
@@ -613,12 +627,19 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64)
 /// coasting (a street walker's track at 1 m a frame, a half-seen person's
 /// at 0.25).
 fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
+    map_radial(vel, q, |r| r.clamp(-MAX_RADIAL_SPEED, MAX_RADIAL_SPEED));
+}
+
+/// Replaces the root velocity's component along the line of sight through
+/// the root of `q`, `r`, by `f(r)`, keeping the rest and the angles'.
+fn map_radial(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS], f: impl Fn(f64) -> f64) {
     let v = DVec3::from_slice(&vel[dof::TX..=dof::TZ]);
     let ray = DVec3::from_slice(&q[dof::TX..=dof::TZ]).normalize_or_zero();
     let radial = v.dot(ray);
-    if radial.abs() > MAX_RADIAL_SPEED {
-        let capped = v - ray * (radial - radial.signum() * MAX_RADIAL_SPEED);
-        vel[dof::TX..=dof::TZ].copy_from_slice(&capped.to_array());
+    let new = f(radial);
+    if new != radial {
+        let v = v + ray * (new - radial);
+        vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
     }
 }
 

@@ -1,6 +1,7 @@
 //! The tracker's tests: the radial speed cap, the depth's share of the
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
-//! gate, a person hidden behind another and a drifted track found again.
+//! gate, a person hidden behind another, a drifted track found again and
+//! the radial velocity's decay behind someone.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -237,16 +238,32 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
 /// striker is matched from 9-14 keypoints while their track drifts 2 m
 /// too far within a second; refused by the gate, it was born again beside
 /// itself (seed 7: 4 ID switches and 18 duplicate person-frames; seed 12:
-/// 1 and 5). Found again, it keeps its id with no duplicate.
+/// 1 and 5). Found again, it keeps its id with no duplicate. Since an
+/// overlapped track's radial velocity decays (OVERLAPPED_RADIAL_KEEP),
+/// seed 12's drift stays within the gate and needs no refind; seed 7's
+/// still does.
 #[test]
 fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
-    for (seed, switches) in [(7, 1), (12, 0)] {
+    for (seed, switches, refinds) in [(7, 1, true), (12, 0, false)] {
         let (r, stats) = kiosk(seed, "");
         assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
         assert!(r.id_switches <= switches, "seed {seed}: {r}");
         assert!(r.count_accuracy >= 0.95, "seed {seed}: {r}");
-        assert!(stats.refound > 0, "seed {seed}: {stats:?}");
+        assert!(!refinds || stats.refound > 0, "seed {seed}: {stats:?}");
     }
+}
+
+/// Kiosk seed 10: the dancer behind the striker, matched from 7-17
+/// keypoints, drifted from 4.3 to 7.1 m in 0.9 s (true 4.4-4.9 m), and
+/// later the gate refused the track and the dancer was born again (one
+/// switch, count 0.986). With the overlapped track's radial velocity
+/// decaying, one track follows the dancer throughout.
+#[test]
+fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
+    let (r, _) = kiosk(10, "");
+    assert_eq!(r.id_switches, 0, "{r}");
+    assert_eq!(r.duplicates, 0, "{r}");
+    assert!(r.count_accuracy >= 0.99, "{r}");
 }
 
 /// Kiosk seed `seed` (tuning part) through the stage with `extra` TOML
