@@ -256,7 +256,7 @@ fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
 /// Kiosk seed 10: the dancer behind the striker, matched from 7-17
 /// keypoints, drifted from 4.3 to 7.1 m in 0.9 s (true 4.4-4.9 m), and
 /// later the gate refused the track and the dancer was born again (one
-/// switch, count 0.986). With the overlapped track's radial velocity
+/// switch, count 0.983). With the overlapped track's radial velocity
 /// decaying, one track follows the dancer throughout.
 #[test]
 fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
