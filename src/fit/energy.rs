@@ -8,7 +8,8 @@
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior)
 //!      + w_P (p_H * (hip_flex_L + hip_flex_R))^2                        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
-//!        the lower of the feet that may touch, none in a run's flight)
+//!        the lower of the feet that may touch, none in a run's flight;
+//!        Welsch-robust at HIDDEN_FLOOR_M for a foot out of view)
 //!      + w_R (0.5 |a(q) - mu_k|^2_{P_k} + c_k - min_j c_j)             (learned prior:
 //!        the best component k of `prior::Mixture::learned`, over the angles a(q))
 //!
@@ -48,6 +49,16 @@ const HIP_FLEX_PRIOR: f64 = 0.5 * LEG_PRIOR;
 const HIP_COMMON_PRIOR: f64 = 0.306_186_217_847_897_2; // sqrt((LEG^2 - HIP_FLEX^2) / 2)
 /// Floor-contact scale per metre of the standing ankle's height error.
 const FLOOR_SCALE: f64 = 10.0;
+/// Kernel width (m) of the floor term for a foot out of view: a person
+/// whose legs are hidden may stand or crouch. Near the floor the term
+/// holds such a foot as a seen one; a foot far from it (a squat explained
+/// by a standing model, whose feet then sink 0.3-0.7 m below the floor at
+/// the depth the shoulders' width gives) is let go, where before the fit
+/// brought the model nearer until its feet touched. 0.07, 0.1 and 0.15 m
+/// were measured on the benchmark's tuning part, and the kernel for a
+/// hidden foot only while both are hidden: this one kept the kiosk's
+/// tracks apart best (its hidden dancer keeps their id).
+const HIDDEN_FLOOR_M: f64 = 0.1;
 
 /// One person's 2D evidence in ideal (undistorted) pixels.
 #[derive(Debug, Clone, Copy)]
@@ -194,6 +205,9 @@ pub struct Ground {
     pub floor: Floor,
     pub ankle_height: f64,
     pub touch: [bool; 2],
+    /// Which feet (left, right) are out of view: the floor term holds such
+    /// a foot robustly (HIDDEN_FLOOR_M).
+    pub hidden: [bool; 2],
 }
 
 impl Problem<'_> {
@@ -216,8 +230,8 @@ impl Problem<'_> {
             let r2 = self.residual(k, self.cam.project(p)).length_squared();
             e += c * (1.0 - (-r2 * inv_s2).exp());
         }
-        if let Some((r, _, _)) = self.floor_residual(pose) {
-            e += self.w.w_floor * (FLOOR_SCALE * r).powi(2);
+        if let Some((r, k, _)) = self.floor_residual(pose) {
+            e += self.floor_cost(r, k).0;
         }
         e + self.prior_energy(q) + self.learned_energy(q)
     }
@@ -294,6 +308,21 @@ impl Problem<'_> {
         Some((h - g.ankle_height, k, g.floor.up))
     }
 
+    /// The floor term's cost at foot `k`'s height error `r` (m) and its
+    /// IRLS weight: quadratic, or Welsch with HIDDEN_FLOOR_M for a foot out
+    /// of view (the same curvature at r = 0).
+    fn floor_cost(&self, r: f64, k: usize) -> (f64, f64) {
+        let scale = self.w.w_floor * FLOOR_SCALE * FLOOR_SCALE;
+        let foot = usize::from(k != coco::LEFT_ANKLE);
+        if self.floor.is_some_and(|g| g.hidden[foot]) {
+            let t2 = HIDDEN_FLOOR_M * HIDDEN_FLOOR_M;
+            let weight = (-r * r / t2).exp();
+            (scale * t2 * (1.0 - weight), weight)
+        } else {
+            (scale * r * r, 1.0)
+        }
+    }
+
     /// Gauss-Newton normal equations at `q` (FK `pose`): `h` ~ Hessian / 2,
     /// `g` = gradient / 2 of the energy, so the step solves h * delta = -g.
     pub fn normal_equations(&self, q: &[f64; NUM_DOFS], pose: &Pose, h: &mut Mat, g: &mut Vector) {
@@ -351,7 +380,7 @@ impl Problem<'_> {
                     j[d] = up.dot(self.skel.site_derivative(pose, k, d)) * FLOOR_SCALE;
                 }
             }
-            let (w, r) = (self.w.w_floor, r * FLOOR_SCALE);
+            let (w, r) = (self.w.w_floor * self.floor_cost(r, k).1, r * FLOOR_SCALE);
             for a in 0..NUM_DOFS {
                 if j[a] == 0.0 {
                     continue;
@@ -458,30 +487,66 @@ mod tests {
                 floor: Floor::from_mounting(1.5, 10.0, 0.0),
                 ankle_height: 0.07,
                 touch: [true; 2],
+                hidden: [false; 2],
             }),
         };
-        let (mut h, mut g) = (Mat::zeros(), Vector::zeros());
-        p.normal_equations(&q, &pose, &mut h, &mut g);
-        let mut tmp = Pose::default();
-        let step = 1e-6;
-        for d in 0..NUM_DOFS {
-            let (mut a, mut b) = (q, q);
-            a[d] += step;
-            b[d] -= step;
-            skel.forward(&a, &mut tmp);
-            let ea = p.energy(&a, &tmp);
-            skel.forward(&b, &mut tmp);
-            let eb = p.energy(&b, &tmp);
-            let fd = (ea - eb) / (2.0 * step) / 2.0;
-            assert!(
-                (fd - g[d]).abs() < 1e-5 * (1.0 + fd.abs()),
-                "dof {d}: fd {fd} vs {}",
-                g[d]
-            );
+        // Feet in view (a quadratic floor term) and hidden (Welsch, the
+        // foot 6 cm off the floor where the kernel bends).
+        let hidden = Problem {
+            floor: p.floor.map(|g| Ground {
+                hidden: [true; 2],
+                ankle_height: g.ankle_height - 0.06,
+                ..g
+            }),
+            ..p
+        };
+        for p in [&p, &hidden] {
+            let (mut h, mut g) = (Mat::zeros(), Vector::zeros());
+            p.normal_equations(&q, &pose, &mut h, &mut g);
+            let mut tmp = Pose::default();
+            let step = 1e-6;
+            for d in 0..NUM_DOFS {
+                let (mut a, mut b) = (q, q);
+                a[d] += step;
+                b[d] -= step;
+                skel.forward(&a, &mut tmp);
+                let ea = p.energy(&a, &tmp);
+                skel.forward(&b, &mut tmp);
+                let eb = p.energy(&b, &tmp);
+                let fd = (ea - eb) / (2.0 * step) / 2.0;
+                assert!(
+                    (fd - g[d]).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "dof {d}: fd {fd} vs {}",
+                    g[d]
+                );
+            }
+            // h is symmetric positive semi-definite.
+            assert!((h - h.transpose()).abs().max() < 1e-12);
+            assert!(h.symmetric_eigenvalues().min() > -1e-9);
         }
-        // h is symmetric positive semi-definite.
-        assert!((h - h.transpose()).abs().max() < 1e-12);
-        assert!(h.symmetric_eigenvalues().min() > -1e-9);
+        // A hidden foot's floor term is a seen one's near the floor and
+        // lets a foot far from it go; a seen foot beside it keeps its own.
+        let (r, k, _) = hidden.floor_residual(&pose).unwrap();
+        assert!(
+            r.abs() > 0.02 && r.abs() < HIDDEN_FLOOR_M,
+            "{r}: the check above covers the kernel"
+        );
+        let ((seen, _), (near, w)) = (p.floor_cost(0.01, k), hidden.floor_cost(0.01, k));
+        assert!(
+            (near / seen - 1.0).abs() < 0.01 && w > 0.99,
+            "{near} {seen} {w}"
+        );
+        let ((seen, _), (far, w)) = (p.floor_cost(0.5, k), hidden.floor_cost(0.5, k));
+        assert!(far < 0.05 * seen && w < 1e-10, "{far} {seen} {w}");
+        let one = Problem {
+            floor: p.floor.map(|g| Ground {
+                hidden: [true, false],
+                ..g
+            }),
+            ..p
+        };
+        let (l, r) = (coco::LEFT_ANKLE, coco::RIGHT_ANKLE);
+        assert!(one.floor_cost(0.5, l).1 < 1e-10 && one.floor_cost(0.5, r).1 == 1.0);
         // The floor holds the lower foot that may touch it; none in flight.
         fn floor<'a>(p: &Problem<'a>, touch: [bool; 2]) -> Problem<'a> {
             let mut out = *p;
@@ -490,7 +555,6 @@ mod tests {
             }
             out
         }
-        let (l, r) = (coco::LEFT_ANKLE, coco::RIGHT_ANKLE);
         let (_, low, _) = p.floor_residual(&pose).unwrap();
         let other = if low == l { r } else { l };
         let touch = |k: usize| [k == l, k == r];

@@ -7,7 +7,9 @@
 //! the height estimate takes no sample; otherwise both hold the lower foot
 //! on the floor, as before. (Holding only a foot seen still was tried: a
 //! walker's standing ankle read as moving by the detector's jitter then
-//! handed the floor to the swinging foot, and walking got worse.)
+//! handed the floor to the swinging foot, and walking got worse.) For a foot
+//! out of view ([`out_of_view`]) the fit's floor term is robust: a person
+//! whose legs are hidden may be crouching.
 
 use crate::coco::{LEFT_ANKLE, RIGHT_ANKLE};
 use crate::fit::energy::Observation;
@@ -42,6 +44,17 @@ impl Contact {
     pub fn may_touch(self) -> bool {
         self != Contact::Swing
     }
+}
+
+/// An ankle scored at least this is in view; below it the detector
+/// guesses where a hidden ankle is. The decision boundary of a sigmoid
+/// visibility score, not tuned (the benchmark's hidden keypoints score
+/// 0.1-0.3, its seen ones 0.55-0.98: any value between gives the same).
+pub const IN_VIEW_CONF: f64 = 0.5;
+
+/// Which ankles (left, right) of `obs` are out of view ([`IN_VIEW_CONF`]).
+pub fn out_of_view(obs: &Observation) -> [bool; 2] {
+    [LEFT_ANKLE, RIGHT_ANKLE].map(|k| obs.conf[k] < IN_VIEW_CONF)
 }
 
 /// The last seen positions of a track's two ankles (ideal pixels), with

@@ -173,7 +173,7 @@ impl Tracker {
                 w_prior: 0.0,
                 ..weights(&self.fit_cfg, size, self.dt)
             },
-            floor: ground(&self.cam, &t.skel, [true; 2]),
+            floor: ground(&self.cam, &t.skel, [true; 2], obs),
         };
         // Design: shoulder order tells facing towards or away from the
         // camera, but not a profile; a fit from each quarter turn, keeping

@@ -13,7 +13,7 @@
 use super::assign::Assigner;
 use super::init::{self, HeightEstimator};
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
-use super::stance::Feet;
+use super::stance::{self, Feet};
 use crate::body::anthropometry::ADULT_STATURE_SD_M;
 use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
@@ -493,7 +493,7 @@ impl Tracker {
             q_pred: &t.q_pred,
             use_accel: t.fitted >= 2,
             w,
-            floor: ground(&self.cam, &t.skel, touch),
+            floor: ground(&self.cam, &t.skel, touch, obs),
         };
         let schedule = Schedule {
             iterations,
@@ -590,13 +590,15 @@ fn depth(t: &Track) -> f64 {
     coco::mid_hip(&t.sites).z
 }
 
-/// The floor contact of a fit: the floor, the person's ankle height and
-/// which feet may touch it; None without a floor.
-fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2]) -> Option<Ground> {
+/// The floor contact of a fit to `obs`: the floor, the person's ankle
+/// height, which feet may touch it and which are out of view; None
+/// without a floor.
+fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2], obs: &Observation) -> Option<Ground> {
     cam.floor.map(|floor| Ground {
         floor,
         ankle_height: skel.dims.ankle_height,
         touch,
+        hidden: stance::out_of_view(obs),
     })
 }
 

@@ -1,7 +1,7 @@
 //! The tracker's tests: the radial speed cap, the depth's share of the
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
-//! gate, a person hidden behind another, a drifted track found again and
-//! the radial velocity's decay behind someone.
+//! gate, a person hidden behind another, a drifted track found again, the
+//! radial velocity's decay behind someone and a squatter's hidden feet.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -266,12 +266,40 @@ fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
     assert!(r.count_accuracy >= 0.99, "{r}");
 }
 
+/// Moves seed 4 (tuning part): the squatter at 5.9 m behind the sitter
+/// shows head and shoulders, the ankles only as the detector's guesses.
+/// The fit held the hidden feet on the floor, and a standing model held
+/// there explains a squat by coming nearer: the squatter's first fit,
+/// placed at 5.8 m by the shoulders' width, ended at 2.8 m, the track
+/// stood at 3.4-4.1 m and a second track was born on the squatter (34
+/// duplicate person-frames; the squatter's recall 0.903, root 17.6 % of
+/// depth off). With the floor term robust for a foot out of view, one
+/// track keeps the squatter (recall 0.997, root 10.6 %).
+#[test]
+fn a_squatter_whose_feet_are_hidden_is_not_pulled_nearer() {
+    use crate::sim::Part;
+    let (r, _) = run(Scenario::Moves(Part::Tune), 4, "");
+    assert_eq!(r.duplicates, 0, "{r}");
+    assert_eq!(r.id_switches, 0, "{r}");
+    assert!(r.count_accuracy >= 0.99, "{r}");
+    let squat = (r.per_motion.iter())
+        .find(|m| m.motion == "crouch")
+        .unwrap();
+    assert!(squat.recall >= 0.99 && squat.root_err_pct < 13.0, "{r}");
+}
+
 /// Kiosk seed `seed` (tuning part) through the stage with `extra` TOML
 /// appended to its camera config: the evaluation and the tracker's stats.
 fn kiosk(seed: u64, extra: &str) -> (crate::sim::Report, TrackerStats) {
+    run(Scenario::Kiosk(crate::sim::Part::Tune), seed, extra)
+}
+
+/// `scenario`'s scene `seed` through the stage with `extra` TOML appended
+/// to its camera config: the evaluation and the tracker's stats.
+fn run(scenario: Scenario, seed: u64, extra: &str) -> (crate::sim::Report, TrackerStats) {
     use crate::formats::PoseFrame;
-    use crate::sim::{evaluate, Part};
-    let scene = generate(Scenario::Kiosk(Part::Tune), seed, 1.0);
+    use crate::sim::evaluate;
+    let scene = generate(scenario, seed, 1.0);
     let text = format!("{}\n{extra}", scene.camera_toml);
     let cfg = Config::from_toml(&text, "scene").unwrap();
     let mut stage = crate::stage::Stage::new(&cfg);
