@@ -54,10 +54,11 @@ const FLOOR_SCALE: f64 = 10.0;
 /// holds such a foot as a seen one; a foot far from it (a squat explained
 /// by a standing model, whose feet then sink 0.3-0.7 m below the floor at
 /// the depth the shoulders' width gives) is let go, where before the fit
-/// brought the model nearer until its feet touched. 0.07, 0.1 and 0.15 m
-/// were measured on the benchmark's tuning part, and the kernel for a
-/// hidden foot only while both are hidden: this one kept the kiosk's
-/// tracks apart best (its hidden dancer keeps their id).
+/// brought the model nearer until its feet touched. 0.07, 0.1, 0.15 and
+/// 0.2 m were measured on the benchmark's tuning part, and the kernel for
+/// a hidden foot only while both are hidden: this one kept the kiosk's
+/// and the moves' tracks apart best (the kiosk's hidden dancer keeps
+/// their id).
 const HIDDEN_FLOOR_M: f64 = 0.1;
 
 /// One person's 2D evidence in ideal (undistorted) pixels.
