@@ -491,16 +491,20 @@ mod tests {
                 hidden: [false; 2],
             }),
         };
+        // `p` with its floor contact changed by `f`.
+        fn ground<'a>(p: &Problem<'a>, f: impl FnOnce(&mut Ground)) -> Problem<'a> {
+            let mut out = *p;
+            if let Some(g) = out.floor.as_mut() {
+                f(g);
+            }
+            out
+        }
         // Feet in view (a quadratic floor term) and hidden (Welsch, the
         // foot 6 cm off the floor where the kernel bends).
-        let hidden = Problem {
-            floor: p.floor.map(|g| Ground {
-                hidden: [true; 2],
-                ankle_height: g.ankle_height - 0.06,
-                ..g
-            }),
-            ..p
-        };
+        let hidden = ground(&p, |g| {
+            g.hidden = [true; 2];
+            g.ankle_height -= 0.06;
+        });
         for p in [&p, &hidden] {
             let (mut h, mut g) = (Mat::zeros(), Vector::zeros());
             p.normal_equations(&q, &pose, &mut h, &mut g);
@@ -539,32 +543,17 @@ mod tests {
         );
         let ((seen, _), (far, w)) = (p.floor_cost(0.5, k), hidden.floor_cost(0.5, k));
         assert!(far < 0.05 * seen && w < 1e-10, "{far} {seen} {w}");
-        let one = Problem {
-            floor: p.floor.map(|g| Ground {
-                hidden: [true, false],
-                ..g
-            }),
-            ..p
-        };
+        let one = ground(&p, |g| g.hidden = [true, false]);
         let (l, r) = (coco::LEFT_ANKLE, coco::RIGHT_ANKLE);
         assert!(one.floor_cost(0.5, l).1 < 1e-10 && one.floor_cost(0.5, r).1 == 1.0);
         // The floor holds the lower foot that may touch it; none in flight.
-        fn floor<'a>(p: &Problem<'a>, touch: [bool; 2]) -> Problem<'a> {
-            let mut out = *p;
-            if let Some(g) = out.floor.as_mut() {
-                g.touch = touch;
-            }
-            out
-        }
+        let floor = |touch: [bool; 2]| ground(&p, |g| g.touch = touch);
         let (_, low, _) = p.floor_residual(&pose).unwrap();
         let other = if low == l { r } else { l };
         let touch = |k: usize| [k == l, k == r];
-        assert_eq!(
-            floor(&p, touch(other)).floor_residual(&pose).unwrap().1,
-            other
-        );
-        assert_eq!(floor(&p, touch(low)).floor_residual(&pose).unwrap().1, low);
-        let flight = floor(&p, [false; 2]);
+        assert_eq!(floor(touch(other)).floor_residual(&pose).unwrap().1, other);
+        assert_eq!(floor(touch(low)).floor_residual(&pose).unwrap().1, low);
+        let flight = floor([false; 2]);
         assert!(flight.floor_residual(&pose).is_none());
         assert!(flight.energy(&q, &pose) < p.energy(&q, &pose));
     }

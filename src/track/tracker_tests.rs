@@ -288,8 +288,7 @@ fn a_squatter_whose_feet_are_hidden_is_not_pulled_nearer() {
     assert!(squat.recall >= 0.99 && squat.root_err_pct < 13.0, "{r}");
 }
 
-/// Kiosk seed `seed` (tuning part) through the stage with `extra` TOML
-/// appended to its camera config: the evaluation and the tracker's stats.
+/// [`run`] on kiosk seed `seed` (tuning part).
 fn kiosk(seed: u64, extra: &str) -> (crate::sim::Report, TrackerStats) {
     run(Scenario::Kiosk(crate::sim::Part::Tune), seed, extra)
 }
