@@ -3,7 +3,9 @@
 //! (`refind`): the person is where the track's predicted box lies, but the
 //! track's depth or posture drifted beyond the association gate, so it
 //! starts afresh from the detection under its own id rather than a second
-//! track being born over the person. Both fit the same way (`fresh_pose`).
+//! track being born over the person; and a track started again facing
+//! about (`restart`, after a run of left-right swapped matches). All fit
+//! the same way (`fresh_pose`).
 
 use super::*;
 
@@ -54,6 +56,19 @@ impl Tracker {
     /// (REFIND_DEPTH_RATIO), from its old pose and then at rest (the
     /// velocity that carried the drift is dropped).
     pub(super) fn take_back(&mut self, i: usize, j: usize) -> Option<Event> {
+        if !self.restart(i, j) {
+            return self.coast(i, self.hidden_now[i]);
+        }
+        self.stats.refound += 1;
+        let (score, dt) = (self.scores[j], self.dt);
+        (self.tracks[i].life).on_hit(score, dt, &self.life, &mut self.ids)
+    }
+
+    /// Fits track `i` afresh to detection `j` (`fresh_pose`) and stores the
+    /// fit if its depth is believable (REFIND_DEPTH_RATIO); returns whether
+    /// it did. Serves a track found again and one facing about
+    /// (FLIP_AFTER_SWAPS).
+    pub(super) fn restart(&mut self, i: usize, j: usize) -> bool {
         let (obs, score) = (self.obs[j], self.scores[j]);
         let was = self.tracks[i].q[dof::TZ];
         let believable = |z: f64, z0: f64| {
@@ -63,11 +78,9 @@ impl Tracker {
         match self.fresh_pose(i, &obs) {
             Some((q, z0)) if believable(q[dof::TZ], z0) => {
                 self.settle(i, q, &obs, score);
-                self.stats.refound += 1;
-                let dt = self.dt;
-                (self.tracks[i].life).on_hit(score, dt, &self.life, &mut self.ids)
+                true
             }
-            _ => self.coast(i, self.hidden_now[i]),
+            _ => false,
         }
     }
 
@@ -219,5 +232,6 @@ impl Tracker {
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
         t.score = score;
         t.conf = obs.conf;
+        t.swap_run = 0;
     }
 }

@@ -58,16 +58,30 @@ const HIDDEN_MAX_SPEED: f64 = 1.5;
 /// m/s (a jog; people cross the view faster than they close on a camera).
 /// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
 const MAX_RADIAL_SPEED: f64 = 3.0;
-/// The share of its radial (line-of-sight) velocity a track partly behind
-/// someone nearer (`overlapped_now`) keeps per frame of REF_DT. Its depth
-/// is then barely observed, the fit follows the prediction, and whatever
-/// radial velocity the prediction carries sustains itself: in the kiosk a
-/// dancer behind the striker went from 4.3 to 7.1 m in 0.9 s, matched all
-/// along (true 4.4-4.9 m), and was later born again. Decayed (a time
-/// constant of 20 frames, 0.67 s), such a drift runs out sooner; it is not
-/// stopped (the same dancer still reaches 7.3 m).
-/// Tuned on the bench's tuning part: 0.93, 0.95, 0.97 and 1 (none).
-const OVERLAPPED_RADIAL_KEEP: f64 = 0.95;
+/// The share of its root's velocity a track partly behind someone nearer
+/// (`overlapped_now`) keeps per frame of REF_DT. Its depth is then barely
+/// observed, the fit follows the prediction, and whatever radial velocity
+/// the prediction carries sustains itself: in the kiosk a dancer behind
+/// the striker went from 4.3 to 7.1 m in 0.9 s, matched all along (true
+/// 4.4-4.9 m), and was later born again. Decayed (a time constant of 20
+/// frames, 0.67 s), such a drift runs out sooner; it is not stopped (the
+/// same dancer still reaches 7.3 m). Tuned on the bench's tuning part for
+/// the radial part alone: 0.93, 0.95, 0.97 and 1 (none). The lateral part
+/// decays too since fits from a few keypoints gave it as well: in kiosk
+/// seed 2 the dancer, fitted from 5-7 keypoints, then hidden, coasted at
+/// 1.4 m/s out from behind the striker within 0.2 s, was no longer hidden
+/// and died at `death_s` (with FLIP_AFTER_SWAPS; measured with it, not
+/// tuned again).
+const OVERLAPPED_VELOCITY_KEEP: f64 = 0.95;
+/// A track matched this many frames in a row to its detection with left
+/// and right swapped (`association_cost`) is started again from the
+/// detection as labelled (`restart`), facing where the labels say. The
+/// detector's own swaps last a frame; a run of them means the track faces
+/// about: in the street a runner turning 200 degrees in 0.8 s was followed
+/// part of the way, and past 90 degrees behind, the swapped labels fitted
+/// the track better, which then ran facing away for 57 frames (its MPJPE
+/// 190 -> 350-480 mm). Tuned on the bench's tuning part: 2, 3, 4, 5.
+const FLIP_AFTER_SWAPS: u32 = 4;
 /// The frame interval the motion priors were tuned at (30 fps). Velocities
 /// are per second, and the smoothing and the acceleration weight are scaled
 /// from this interval to the actual one, so dropped frames or another frame
@@ -122,6 +136,8 @@ pub struct Track {
     feet: Feet,
     /// Missed while hidden behind a nearer person, since its last hit.
     hidden: bool,
+    /// Matches in a row to a detection with left and right swapped.
+    swap_run: u32,
 }
 
 /// Counters of the run.
@@ -141,6 +157,8 @@ pub struct TrackerStats {
     /// `refind`).
     pub refound: u64,
     pub swaps_fixed: u64,
+    /// Tracks started again facing about (FLIP_AFTER_SWAPS).
+    pub turned_about: u64,
     /// Persons fitted to a matched detection in the last step (births and
     /// tracks found again, fitted afresh, are not counted).
     pub fitted_last_step: usize,
@@ -212,6 +230,7 @@ impl Tracker {
             in_view: false,
             feet: Feet::default(),
             hidden: false,
+            swap_run: 0,
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -332,18 +351,7 @@ impl Tracker {
             }
             let ev = match (self.row_match[i], self.refound[i]) {
                 (None, Some(j)) => self.take_back(i, j),
-                (Some(j), _) => {
-                    let mut obs = self.obs[j];
-                    if self.swapped[i * nd + j] {
-                        obs = mirrored(&obs);
-                        self.stats.swaps_fixed += 1;
-                    }
-                    let score = self.scores[j];
-                    self.update(i, &obs, score);
-                    self.tracks[i]
-                        .life
-                        .on_hit(score, dt, &self.life, &mut self.ids)
-                }
+                (Some(j), _) => self.hit(i, j, self.swapped[i * nd + j]),
                 (None, None) => self.coast(i, self.hidden_now[i]),
             };
             self.events.extend(ev);
@@ -459,6 +467,26 @@ impl Tracker {
         n
     }
 
+    /// Track `i` matched detection `j`, `swapped` if with left and right
+    /// swapped: fitted to it, or started again from it as labelled after
+    /// FLIP_AFTER_SWAPS swaps in a row.
+    fn hit(&mut self, i: usize, j: usize, swapped: bool) -> Option<Event> {
+        let t = &mut self.tracks[i];
+        t.swap_run = if swapped { t.swap_run + 1 } else { 0 };
+        if t.swap_run >= FLIP_AFTER_SWAPS && self.restart(i, j) {
+            self.stats.turned_about += 1;
+        } else {
+            let mut obs = self.obs[j];
+            if swapped {
+                obs = mirrored(&obs);
+                self.stats.swaps_fixed += 1;
+            }
+            self.update(i, &obs, self.scores[j]);
+        }
+        let (score, dt) = (self.scores[j], self.dt);
+        (self.tracks[i].life).on_hit(score, dt, &self.life, &mut self.ids)
+    }
+
     /// Fits track `i` to its matched observation and refines its height.
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
         let mut w = weights(
@@ -502,8 +530,8 @@ impl Tracker {
         fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
         if self.overlapped_now[i] {
-            let keep = OVERLAPPED_RADIAL_KEEP.powf(self.dt / REF_DT);
-            map_radial(&mut t.vel, &t.q, |r| r * keep);
+            let keep = OVERLAPPED_VELOCITY_KEEP.powf(self.dt / REF_DT);
+            t.vel[dof::TX..=dof::TZ].iter_mut().for_each(|v| *v *= keep);
         }
         // Seen face and shoulders are in view, even when the fit puts a
         // shoulder a pixel past the image's edge (a person cut at the chest

@@ -1,7 +1,8 @@
 //! The tracker's tests: the radial speed cap, the depth's share of the
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
 //! gate, a person hidden behind another, a drifted track found again, the
-//! radial velocity's decay behind someone and a squatter's hidden feet.
+//! velocity's decay behind someone, a squatter's hidden feet and a track
+//! facing about.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -172,7 +173,8 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
 /// partly behind the striker, to keep the depth's full acceleration
 /// weight: without it their fits from 5-6 keypoints moved in depth, the
 /// velocity coasted the hidden track away and a new id was born (one
-/// switch each in seeds 2 and 6).
+/// switch each in seeds 2 and 6). Without keeping hidden tracks
+/// (`occlusion_s = 0`) seed 2 has a switch and counts 0.947 (0.969 with).
 #[test]
 fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
     let (kept, stats) = kiosk(2, "");
@@ -183,7 +185,7 @@ fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
         "{kept}"
     );
     assert!(
-        dropped.count_accuracy < kept.count_accuracy - 0.05 && dropped.id_switches > 0,
+        dropped.count_accuracy < kept.count_accuracy - 0.01 && dropped.id_switches > 0,
         "without it: {dropped}"
     );
     assert!(kept.precision > 0.99, "no duplicate: {kept}");
@@ -239,7 +241,7 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
 /// too far within a second; refused by the gate, it was born again beside
 /// itself (seed 7: 4 ID switches and 18 duplicate person-frames; seed 12:
 /// 1 and 5). Found again, it keeps its id with no duplicate. Since an
-/// overlapped track's radial velocity decays (OVERLAPPED_RADIAL_KEEP),
+/// overlapped track's velocity decays (OVERLAPPED_VELOCITY_KEEP),
 /// seed 12's drift stays within the gate and needs no refind; seed 7's
 /// still does.
 #[test]
@@ -307,4 +309,89 @@ fn run(scenario: Scenario, seed: u64, extra: &str) -> (crate::sim::Report, Track
         .collect();
     let stats = stage.tracker().stats;
     (evaluate(&scene.camera(), &scene.truth, &poses), stats)
+}
+
+/// A person standing 5 m before a floorless pinhole camera, facing it
+/// (`yaw` 0) or turned about (`PI`), as a detector sees them; `swap`
+/// swaps left and right, as a detector sometimes does.
+fn standing(cam: &Camera, yaw: f64, swap: bool) -> DetPerson {
+    let skel = Skeleton::new(BodyDims::from_stature(1.7));
+    let mut q = [0.0; NUM_DOFS];
+    for (d, v) in q.iter_mut().enumerate() {
+        *v = fit::energy::neutral(d);
+    }
+    q[dof::TZ] = 5.0;
+    q[dof::YAW] = yaw;
+    let obs = Observation::perfect(&skel, cam, &q, 0.9);
+    let at = |k: usize| {
+        let p = cam.distort(obs.uv[k]);
+        [p.x, p.y, 0.9]
+    };
+    DetPerson {
+        score: 0.9,
+        keypoints: std::array::from_fn(|k| at(if swap { MIRROR[k] } else { k })),
+    }
+}
+
+/// Whether the track's left shoulder is on the image's right: facing the camera.
+fn faces_the_camera(t: &Track) -> bool {
+    t.sites[coco::LEFT_SHOULDER].x > t.sites[coco::RIGHT_SHOULDER].x
+}
+
+/// A person who turns about (here at once) is seen with left and right on
+/// the other sides; the association takes that as the detector's swap and
+/// fits the mirrored labels, so the track went on facing the camera. After
+/// FLIP_AFTER_SWAPS such matches it is started again as labelled, under its
+/// id; a detector's swap for fewer frames turns nothing.
+#[test]
+fn a_track_matched_swapped_frame_after_frame_turns_about() {
+    let toml =
+        "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
+    let cfg = Config::from_toml(toml, "test").unwrap();
+    let mut tracker = Tracker::new(&cfg);
+    let cam = tracker.camera().clone();
+    let mut t = 0.0;
+    let mut step = |tracker: &mut Tracker, det: DetPerson| {
+        tracker.step(t, &[det]);
+        t += REF_DT;
+    };
+    for _ in 0..10 {
+        step(&mut tracker, standing(&cam, 0.0, false));
+    }
+    let live = |tr: &Tracker| tr.tracks.iter().find(|t| t.active).unwrap().clone();
+    let id = live(&tracker).life.id();
+    assert!(id.is_some() && faces_the_camera(&live(&tracker)));
+    // The detector's swap, FLIP_AFTER_SWAPS - 1 frames long.
+    for _ in 1..FLIP_AFTER_SWAPS {
+        step(&mut tracker, standing(&cam, 0.0, true));
+    }
+    for _ in 0..5 {
+        step(&mut tracker, standing(&cam, 0.0, false));
+    }
+    assert!(tracker.stats.swaps_fixed >= u64::from(FLIP_AFTER_SWAPS - 1));
+    assert_eq!(tracker.stats.turned_about, 0, "{:?}", tracker.stats);
+    assert!(faces_the_camera(&live(&tracker)));
+    // Turned about.
+    for n in 1..=FLIP_AFTER_SWAPS + 2 {
+        step(&mut tracker, standing(&cam, std::f64::consts::PI, false));
+        let track = live(&tracker);
+        assert_eq!(faces_the_camera(&track), n < FLIP_AFTER_SWAPS, "frame {n}");
+        assert_eq!(track.life.id(), id);
+    }
+    assert_eq!(tracker.stats.turned_about, 1, "{:?}", tracker.stats);
+    assert_eq!(tracker.tracks.iter().filter(|t| t.active).count(), 1);
+}
+
+/// Street seed 6 (tuning part): the runner turns 120 degrees within 0.3 s
+/// (frames 68-78); the track fitted the swapped labels and faced away
+/// over frames 74-164 (the runner's MPJPE 270.1 mm). Turned about after
+/// FLIP_AFTER_SWAPS swapped matches, 183.5 mm.
+#[test]
+fn a_runner_turning_about_is_not_tracked_facing_away() {
+    use crate::sim::Part;
+    let (r, stats) = run(Scenario::Street(Part::Tune), 6, "");
+    assert!(stats.turned_about >= 1, "{stats:?}");
+    let runner = (r.per_motion.iter()).find(|m| m.motion == "run").unwrap();
+    assert!(runner.mpjpe_mm < 220.0, "{r}");
+    assert!(r.duplicates <= 2 && r.id_switches <= 6, "{r}");
 }
