@@ -147,6 +147,11 @@ pub fn neutral(d: usize) -> f64 {
     }
 }
 
+/// The whole neutral posture (`neutral` per DOF), root at the origin.
+pub fn neutral_pose() -> [f64; NUM_DOFS] {
+    std::array::from_fn(neutral)
+}
+
 /// Relative stiffness of the pose prior per DOF: the trunk stays upright
 /// (pelvis lean, spine, neck) more firmly than the limbs move freely.
 fn pose_scale(d: usize) -> f64 {

@@ -8,7 +8,7 @@ use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Skeleton, NUM_DOFS};
 use crate::camera::{Camera, Floor};
 use crate::coco::{self, NUM_KEYPOINTS};
-use crate::fit::energy::neutral;
+use crate::fit::energy::neutral_pose;
 use crate::fit::Observation;
 use glam::{DVec2, DVec3};
 
@@ -259,10 +259,7 @@ pub fn initial_pose(
     obs: &Observation,
     anchor: Option<Anchor>,
 ) -> [f64; NUM_DOFS] {
-    let mut q = [0.0; NUM_DOFS];
-    for (d, v) in q.iter_mut().enumerate() {
-        *v = neutral(d);
-    }
+    let mut q = neutral_pose();
     let f = 0.5 * (cam.fx + cam.fy);
     let shoulders = [coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER];
     let ahead = DVec3::new(0.0, 0.0, 3.0);

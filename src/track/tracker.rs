@@ -657,16 +657,10 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64)
 /// coasting (a street walker's track at 1 m a frame, a half-seen person's
 /// at 0.25).
 fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
-    map_radial(vel, q, |r| r.clamp(-MAX_RADIAL_SPEED, MAX_RADIAL_SPEED));
-}
-
-/// Replaces the root velocity's component along the line of sight through
-/// the root of `q`, `r`, by `f(r)`, keeping the rest and the angles'.
-fn map_radial(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS], f: impl Fn(f64) -> f64) {
     let v = DVec3::from_slice(&vel[dof::TX..=dof::TZ]);
     let ray = DVec3::from_slice(&q[dof::TX..=dof::TZ]).normalize_or_zero();
     let radial = v.dot(ray);
-    let new = f(radial);
+    let new = radial.clamp(-MAX_RADIAL_SPEED, MAX_RADIAL_SPEED);
     if new != radial {
         let v = v + ray * (new - radial);
         vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());

@@ -316,10 +316,7 @@ fn run(scenario: Scenario, seed: u64, extra: &str) -> (crate::sim::Report, Track
 /// swaps left and right, as a detector sometimes does.
 fn standing(cam: &Camera, yaw: f64, swap: bool) -> DetPerson {
     let skel = Skeleton::new(BodyDims::from_stature(1.7));
-    let mut q = [0.0; NUM_DOFS];
-    for (d, v) in q.iter_mut().enumerate() {
-        *v = fit::energy::neutral(d);
-    }
+    let mut q = fit::energy::neutral_pose();
     q[dof::TZ] = 5.0;
     q[dof::YAW] = yaw;
     let obs = Observation::perfect(&skel, cam, &q, 0.9);
