@@ -296,6 +296,7 @@ impl std::str::FromStr for Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::coco;
     use crate::formats::DetPerson;
     use glam::{DVec2, DVec3};
 
@@ -538,6 +539,44 @@ mod tests {
         };
         assert_eq!((confident(100, 2), confident(150, 1)), (17, 17));
         assert!(confident(150, 2) <= 6, "{}", confident(150, 2));
+    }
+
+    #[test]
+    fn a_face_turned_away_is_guessed_not_seen() {
+        let scene = generate(Scenario::Street(Part::Tune), 1, 0.0);
+        let cam = scene.camera();
+        let (mut away, mut toward, mut toward_seen) = (0, 0, 0);
+        for (d, t) in scene.detections.iter().zip(&scene.truth) {
+            for p in t.persons.iter().filter(|p| p.in_view) {
+                let site = |k: usize| DVec3::from_array(p.keypoints3d[k]);
+                let ears = 0.5 * (site(coco::LEFT_EAR) + site(coco::RIGHT_EAR));
+                let ahead = (site(coco::NOSE) - ears).normalize();
+                let s = ahead.dot(ears.normalize());
+                // Its detection: an ear where it projects (exact at noise 0).
+                let ear = cam.project_raw(site(coco::LEFT_EAR));
+                let Some(det) = d.persons.iter().find(|det| {
+                    let k = det.keypoints[coco::LEFT_EAR];
+                    k[2] > 0.0 && k[0] == ear.x && k[1] == ear.y
+                }) else {
+                    continue;
+                };
+                let face = [coco::NOSE, coco::LEFT_EYE, coco::RIGHT_EYE];
+                if s > 0.35 {
+                    away += 1;
+                    for k in face {
+                        assert!(det.keypoints[k][2] <= 0.3, "frame {} {k}", t.frame);
+                    }
+                } else if s < -0.3 {
+                    toward += 1;
+                    toward_seen += usize::from(det.keypoints[coco::NOSE][2] >= 0.55);
+                }
+            }
+        }
+        assert!(away > 100 && toward > 100, "{away} {toward}");
+        assert!(
+            toward_seen as f64 > 0.8 * toward as f64,
+            "{toward_seen}/{toward}"
+        );
     }
 
     #[test]

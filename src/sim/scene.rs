@@ -2,8 +2,9 @@
 //! (bodies with individual proportions, gait, gestures, placement on the
 //! floor; and the performers of real motion, their bodies and clips drawn
 //! from the seed) and the simulated 2D detector (pixel noise scaled to the person's
-//! size, dropped keypoints, occlusion by nearer people, left/right swaps,
-//! ghost detections), all deterministic from the seed.
+//! size, dropped keypoints, occlusion by nearer people, the face of a head
+//! turned away, left/right swaps, ghost detections), all deterministic from
+//! the seed.
 //!
 //! Two random streams: the people (statures, proportions, gait phases) come
 //! from the seed alone, so the truth of a scenario does not depend on the
@@ -326,6 +327,19 @@ struct Seen {
     h2d: f64,
     /// Padded box of the keypoints inside the image.
     bbox: (DVec2, DVec2),
+    /// The head faces away from the camera ([`face_away`]): nose and eyes
+    /// are hidden behind it.
+    face_away: bool,
+}
+
+/// Whether a head faces away from the camera: its nose lies beyond the
+/// ears' midpoint along the view ray by more than 0.3 of their distance
+/// (about 17 degrees past a profile). A real detector scores the face of
+/// a head seen from behind low, or guesses it; it does not see it.
+fn face_away(sites: &[DVec3; K]) -> bool {
+    let ears = 0.5 * (sites[coco::LEFT_EAR] + sites[coco::RIGHT_EAR]);
+    let ahead = sites[coco::NOSE] - ears;
+    ahead.dot(ears.normalize_or_zero()) > 0.3 * ahead.length()
 }
 
 impl Seen {
@@ -341,6 +355,7 @@ impl Seen {
             depth: root.z,
             h2d: (bottom - top).max(0.0),
             bbox: (DVec2::ZERO, DVec2::ZERO),
+            face_away: face_away(sites),
         };
         seen.count();
         seen.in_view = visible(cam, root).is_some() && seen.n_in >= 8;
@@ -385,9 +400,11 @@ fn detect(
         let Some(raw) = me.raw[k] else { continue };
         let (drop, hide, conf): (f64, f64, f64) = rng.random();
         let jitter = DVec2::new(normal(rng), normal(rng));
-        let occluded = nearer
-            .iter()
-            .any(|(a, b)| raw.cmpge(*a).all() && raw.cmple(*b).all());
+        let behind_head = me.face_away && k <= coco::RIGHT_EYE;
+        let occluded = behind_head
+            || nearer
+                .iter()
+                .any(|(a, b)| raw.cmpge(*a).all() && raw.cmple(*b).all());
         if drop < 0.04 * noise || (occluded && hide < 0.7) {
             continue;
         }
