@@ -216,6 +216,7 @@ fn run(cmd: Command, run_cfg: Option<Result<Config, ConfigError>>) -> Result<(),
                 births_refused_full = s.stats.births_refused_full,
                 swaps_fixed = s.stats.swaps_fixed,
                 turned_about = s.stats.turned_about,
+                unmirrored = s.stats.unmirrored,
                 "fit done"
             );
             if let Some(why) = &s.nobody_counted {

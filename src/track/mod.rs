@@ -1,8 +1,9 @@
 //! Tracking: association of detections with tracks, track lifecycle, the
-//! initialisation of new persons, foot contact (stance), and the per-frame
-//! tracker tying them to the fitter.
+//! initialisation of new persons, foot contact (stance), the face as a cue
+//! to facing, and the per-frame tracker tying them to the fitter.
 
 pub mod assign;
+pub mod facing;
 pub mod init;
 pub mod lifecycle;
 pub mod stance;

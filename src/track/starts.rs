@@ -233,5 +233,6 @@ impl Tracker {
         t.score = score;
         t.conf = obs.conf;
         t.swap_run = 0;
+        t.mirror_run = 0;
     }
 }

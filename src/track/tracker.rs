@@ -11,6 +11,7 @@
 //! the buffer are dropped lowest score first and counted.
 
 use super::assign::Assigner;
+use super::facing;
 use super::init::{self, HeightEstimator};
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
 use super::stance::{self, Feet};
@@ -82,6 +83,20 @@ const OVERLAPPED_VELOCITY_KEEP: f64 = 0.95;
 /// the track better, which then ran facing away for 57 frames (its MPJPE
 /// 190 -> 350-480 mm). Tuned on the bench's tuning part: 2, 3, 4, 5.
 const FLIP_AFTER_SWAPS: u32 = 4;
+/// A track whose predicted nose lies clearly on the other side of the ears
+/// than the detection's, this many matches in a row (`face_mirrored`), is
+/// started again from the detection (`restart`): it stands turned as far
+/// the other way round as the person, the depth mirror of their shoulder
+/// line, which projects the body alike but not the face. Tracks fall into
+/// it while the face is hidden (a head seen from behind shows no side)
+/// and keep it when the face returns: a basketball player turning from
+/// facing away to a profile was followed turning the other way, 100-180
+/// degrees off for 115 frames. Tuned on the bench's tuning part: 1, 2, 3, 4.
+const MIRROR_AFTER: u32 = 2;
+/// A nose this share of the 2D torso beside the ears' midpoint is clearly
+/// turned to that side (a profile puts it about 0.2 torsos beside them).
+/// Measured at 0.05, 0.1 and 0.15.
+const MIRROR_NOSE_SHARE: f64 = 0.1;
 /// The frame interval the motion priors were tuned at (30 fps). Velocities
 /// are per second, and the smoothing and the acceleration weight are scaled
 /// from this interval to the actual one, so dropped frames or another frame
@@ -138,6 +153,9 @@ pub struct Track {
     hidden: bool,
     /// Matches in a row to a detection with left and right swapped.
     swap_run: u32,
+    /// Matches in a row whose seen nose lies on the other side of the
+    /// ears than the track's (`face_mirrored`).
+    mirror_run: u32,
 }
 
 /// Counters of the run.
@@ -159,6 +177,8 @@ pub struct TrackerStats {
     pub swaps_fixed: u64,
     /// Tracks started again facing about (FLIP_AFTER_SWAPS).
     pub turned_about: u64,
+    /// Tracks started again out of their depth mirror (MIRROR_AFTER).
+    pub unmirrored: u64,
     /// Persons fitted to a matched detection in the last step (births and
     /// tracks found again, fitted afresh, are not counted).
     pub fitted_last_step: usize,
@@ -231,6 +251,7 @@ impl Tracker {
             feet: Feet::default(),
             hidden: false,
             swap_run: 0,
+            mirror_run: 0,
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -473,8 +494,13 @@ impl Tracker {
     fn hit(&mut self, i: usize, j: usize, swapped: bool) -> Option<Event> {
         let t = &mut self.tracks[i];
         t.swap_run = if swapped { t.swap_run + 1 } else { 0 };
-        if t.swap_run >= FLIP_AFTER_SWAPS && self.restart(i, j) {
+        let mirror = !swapped && face_mirrored(t, &self.obs[j]);
+        t.mirror_run = if mirror { t.mirror_run + 1 } else { 0 };
+        let (swaps, mirrors) = (t.swap_run, t.mirror_run);
+        if swaps >= FLIP_AFTER_SWAPS && self.restart(i, j) {
             self.stats.turned_about += 1;
+        } else if mirrors >= MIRROR_AFTER && self.restart(i, j) {
+            self.stats.unmirrored += 1;
         } else {
             let mut obs = self.obs[j];
             if swapped {
@@ -605,6 +631,25 @@ fn refine_height(
             set_stature(t, cam, h);
         }
     }
+}
+
+/// Whether the detection's face, seen surely, turns to the other side of
+/// its ears in the image than the track's predicted face does, each by a
+/// clear share of the torso: the track stands in the depth mirror of the
+/// person (a head turned left seen as one turned right; shoulders, hips
+/// and limbs project alike, the face does not).
+fn face_mirrored(t: &Track, obs: &Observation) -> bool {
+    let (nose, l, r) = (coco::NOSE, coco::LEFT_EAR, coco::RIGHT_EAR);
+    if !facing::face_seen(obs) || obs.conf[l] <= 0.0 || obs.conf[r] <= 0.0 {
+        return false;
+    }
+    if !(t.pred_ok[nose] && t.pred_ok[l] && t.pred_ok[r]) {
+        return false;
+    }
+    let seen = facing::nose_aside(obs.uv[nose], obs.uv[l], obs.uv[r]);
+    let pred = facing::nose_aside(t.pred_uv[nose], t.pred_uv[l], t.pred_uv[r]);
+    let clear = MIRROR_NOSE_SHARE * t.pred_size;
+    seen * pred < 0.0 && seen.abs() > clear && pred.abs() > clear
 }
 
 /// The box of a track's predicted keypoints (ideal pixels).

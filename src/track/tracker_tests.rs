@@ -1,8 +1,8 @@
 //! The tracker's tests: the radial speed cap, the depth's share of the
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
 //! gate, a person hidden behind another, a drifted track found again, the
-//! velocity's decay behind someone, a squatter's hidden feet and a track
-//! facing about.
+//! velocity's decay behind someone, a squatter's hidden feet, a track
+//! facing about and one in the depth mirror of its person.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -343,6 +343,43 @@ fn faces_the_camera(t: &Track) -> bool {
     t.sites[coco::LEFT_SHOULDER].x > t.sites[coco::RIGHT_SHOULDER].x
 }
 
+/// A tracker on a floorless 640x480 pinhole camera (f = 600 px), fed one
+/// detection a frame at 30 fps.
+struct Feed {
+    tracker: Tracker,
+    cam: Camera,
+    t: f64,
+}
+
+impl Feed {
+    fn new() -> Feed {
+        let toml =
+            "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
+        let tracker = Tracker::new(&Config::from_toml(toml, "test").unwrap());
+        let cam = tracker.camera().clone();
+        Feed {
+            tracker,
+            cam,
+            t: 0.0,
+        }
+    }
+
+    /// One frame showing `standing(yaw, swap)`.
+    fn step(&mut self, yaw: f64, swap: bool) {
+        let det = standing(&self.cam, yaw, swap);
+        self.tracker.step(self.t, &[det]);
+        self.t += REF_DT;
+    }
+
+    /// The one live track.
+    fn live(&self) -> Track {
+        let mut live = self.tracker.tracks.iter().filter(|t| t.active);
+        let track = live.next().unwrap().clone();
+        assert!(live.next().is_none(), "one track");
+        track
+    }
+}
+
 /// A person who turns about (here at once) is seen with left and right on
 /// the other sides; the association takes that as the detector's swap and
 /// fits the mirrored labels, so the track went on facing the camera. After
@@ -350,41 +387,38 @@ fn faces_the_camera(t: &Track) -> bool {
 /// id; a detector's swap for fewer frames turns nothing.
 #[test]
 fn a_track_matched_swapped_frame_after_frame_turns_about() {
-    let toml =
-        "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
-    let cfg = Config::from_toml(toml, "test").unwrap();
-    let mut tracker = Tracker::new(&cfg);
-    let cam = tracker.camera().clone();
-    let mut t = 0.0;
-    let mut step = |tracker: &mut Tracker, det: DetPerson| {
-        tracker.step(t, &[det]);
-        t += REF_DT;
-    };
+    let mut feed = Feed::new();
     for _ in 0..10 {
-        step(&mut tracker, standing(&cam, 0.0, false));
+        feed.step(0.0, false);
     }
-    let live = |tr: &Tracker| tr.tracks.iter().find(|t| t.active).unwrap().clone();
-    let id = live(&tracker).life.id();
-    assert!(id.is_some() && faces_the_camera(&live(&tracker)));
+    let id = feed.live().life.id();
+    assert!(id.is_some() && faces_the_camera(&feed.live()));
     // The detector's swap, FLIP_AFTER_SWAPS - 1 frames long.
     for _ in 1..FLIP_AFTER_SWAPS {
-        step(&mut tracker, standing(&cam, 0.0, true));
+        feed.step(0.0, true);
     }
     for _ in 0..5 {
-        step(&mut tracker, standing(&cam, 0.0, false));
+        feed.step(0.0, false);
     }
-    assert!(tracker.stats.swaps_fixed >= u64::from(FLIP_AFTER_SWAPS - 1));
-    assert_eq!(tracker.stats.turned_about, 0, "{:?}", tracker.stats);
-    assert!(faces_the_camera(&live(&tracker)));
+    assert!(feed.tracker.stats.swaps_fixed >= u64::from(FLIP_AFTER_SWAPS - 1));
+    assert_eq!(
+        feed.tracker.stats.turned_about, 0,
+        "{:?}",
+        feed.tracker.stats
+    );
+    assert!(faces_the_camera(&feed.live()));
     // Turned about.
     for n in 1..=FLIP_AFTER_SWAPS + 2 {
-        step(&mut tracker, standing(&cam, std::f64::consts::PI, false));
-        let track = live(&tracker);
+        feed.step(std::f64::consts::PI, false);
+        let track = feed.live();
         assert_eq!(faces_the_camera(&track), n < FLIP_AFTER_SWAPS, "frame {n}");
         assert_eq!(track.life.id(), id);
     }
-    assert_eq!(tracker.stats.turned_about, 1, "{:?}", tracker.stats);
-    assert_eq!(tracker.tracks.iter().filter(|t| t.active).count(), 1);
+    assert_eq!(
+        feed.tracker.stats.turned_about, 1,
+        "{:?}",
+        feed.tracker.stats
+    );
 }
 
 /// Street seed 6 (tuning part): the runner turns 120 degrees within 0.3 s
@@ -402,4 +436,55 @@ fn a_runner_turning_about_is_not_tracked_facing_away() {
     // turned away (2026-12-20), 6 since: the runner's tracks leaving and
     // coming back.
     assert!(r.duplicates <= 6 && r.id_switches <= 6, "{r}");
+}
+
+/// A person turned 70 degrees one way (`yaw` 1.2) and one turned as far
+/// the other way (-1.2) project shoulders, hips and limbs within a few
+/// pixels; their noses lie on either side of the ears. A track standing in
+/// the depth mirror of its person fits the body all the same and turned
+/// only the head as far as the neck goes. After MIRROR_AFTER matches whose
+/// nose lies clearly on the other side it is started again from the
+/// detection, under its id.
+#[test]
+fn a_track_in_the_depth_mirror_of_its_person_is_turned_by_the_face() {
+    let mut feed = Feed::new();
+    for _ in 0..10 {
+        feed.step(1.2, false);
+    }
+    let id = feed.live().life.id();
+    assert!(id.is_some());
+    // The side the track's nose lies on in the image, from its sites.
+    let cam = feed.cam.clone();
+    let side = |t: &Track| {
+        let uv = |k: usize| cam.project(t.sites[k]);
+        facing::nose_aside(uv(coco::NOSE), uv(coco::LEFT_EAR), uv(coco::RIGHT_EAR))
+    };
+    let first = side(&feed.live());
+    assert!(first.abs() > 5.0, "{first}");
+    for n in 1..=MIRROR_AFTER + 2 {
+        feed.step(-1.2, false);
+        let track = feed.live();
+        let turned = side(&track) * first < 0.0;
+        assert_eq!(turned, n >= MIRROR_AFTER, "frame {n}: {}", side(&track));
+        assert_eq!(track.life.id(), id);
+    }
+    assert_eq!(feed.tracker.stats.unmirrored, 1, "{:?}", feed.tracker.stats);
+}
+
+/// Street seed 5 (tuning part): the basketball player, seen from behind,
+/// turns from facing away to a profile; the track turned the other way
+/// round (the depth mirror, the face hidden) and stayed there, 100-180
+/// degrees off over frames 120-235, once the face was seen again too (the
+/// player's MPJPE 202.5 mm). Started again by the face after MIRROR_AFTER
+/// matches, it faces right from frame 200 on: 165.4 mm.
+#[test]
+fn a_player_tracked_in_their_depth_mirror_turns_back_by_their_face() {
+    use crate::sim::Part;
+    let (r, stats) = run(Scenario::Street(Part::Tune), 5, "");
+    assert!(stats.unmirrored >= 1, "{stats:?}");
+    let player = (r.per_motion.iter())
+        .find(|m| m.motion == "basketball")
+        .unwrap();
+    assert!(player.mpjpe_mm < 185.0, "{r}");
+    assert!(r.duplicates <= 1 && r.id_switches <= 6, "{r}");
 }
