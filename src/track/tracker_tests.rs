@@ -441,10 +441,10 @@ fn a_runner_turning_about_is_not_tracked_facing_away() {
 /// A person turned 70 degrees one way (`yaw` 1.2) and one turned as far
 /// the other way (-1.2) project shoulders, hips and limbs within a few
 /// pixels; their noses lie on either side of the ears. A track standing in
-/// the depth mirror of its person fits the body all the same and turned
-/// only the head as far as the neck goes. After MIRROR_AFTER matches whose
-/// nose lies clearly on the other side it is started again from the
-/// detection, under its id.
+/// the depth mirror of its person fits the body all the same and stays
+/// there (checked: with MIRROR_AFTER at 2000 it kept the mirror for 1999
+/// frames). After MIRROR_AFTER matches whose nose lies clearly on
+/// the other side it is started again from the detection, under its id.
 #[test]
 fn a_track_in_the_depth_mirror_of_its_person_is_turned_by_the_face() {
     let mut feed = Feed::new();
