@@ -548,12 +548,11 @@ mod tests {
         let (mut away, mut toward, mut toward_seen) = (0, 0, 0);
         for (d, t) in scene.detections.iter().zip(&scene.truth) {
             for p in t.persons.iter().filter(|p| p.in_view) {
-                let site = |k: usize| DVec3::from_array(p.keypoints3d[k]);
-                let ears = 0.5 * (site(coco::LEFT_EAR) + site(coco::RIGHT_EAR));
-                let ahead = (site(coco::NOSE) - ears).normalize();
-                let s = ahead.dot(ears.normalize());
+                let sites: [DVec3; coco::NUM_KEYPOINTS] =
+                    std::array::from_fn(|k| DVec3::from_array(p.keypoints3d[k]));
+                let s = scene::away_cosine(&sites);
                 // Its detection: an ear where it projects (exact at noise 0).
-                let ear = cam.project_raw(site(coco::LEFT_EAR));
+                let ear = cam.project_raw(sites[coco::LEFT_EAR]);
                 let Some(det) = d.persons.iter().find(|det| {
                     let k = det.keypoints[coco::LEFT_EAR];
                     k[2] > 0.0 && k[0] == ear.x && k[1] == ear.y

@@ -332,14 +332,21 @@ struct Seen {
     face_away: bool,
 }
 
+/// The cosine between a head's forward (ears' midpoint to nose) and the
+/// view ray through the ears' midpoint: -1 facing the camera, 1 facing
+/// away.
+pub(super) fn away_cosine(sites: &[DVec3; K]) -> f64 {
+    let ears = 0.5 * (sites[coco::LEFT_EAR] + sites[coco::RIGHT_EAR]);
+    let ahead = sites[coco::NOSE] - ears;
+    ahead.dot(ears.normalize_or_zero()) / ahead.length()
+}
+
 /// Whether a head faces away from the camera: its nose lies beyond the
 /// ears' midpoint along the view ray by more than 0.3 of their distance
 /// (about 17 degrees past a profile). A real detector scores the face of
 /// a head seen from behind low, or guesses it; it does not see it.
 fn face_away(sites: &[DVec3; K]) -> bool {
-    let ears = 0.5 * (sites[coco::LEFT_EAR] + sites[coco::RIGHT_EAR]);
-    let ahead = sites[coco::NOSE] - ears;
-    ahead.dot(ears.normalize_or_zero()) > 0.3 * ahead.length()
+    away_cosine(sites) > 0.3
 }
 
 impl Seen {

@@ -4,8 +4,9 @@
 //! track's depth or posture drifted beyond the association gate, so it
 //! starts afresh from the detection under its own id rather than a second
 //! track being born over the person; and a track started again facing
-//! about (`restart`, after a run of left-right swapped matches). All fit
-//! the same way (`fresh_pose`).
+//! about (`restart`, after a run of left-right swapped matches) or out of
+//! the depth mirror of its person (after a run of matches whose nose lies
+//! on the other side). All fit the same way (`fresh_pose`).
 
 use super::*;
 
@@ -66,8 +67,9 @@ impl Tracker {
 
     /// Fits track `i` afresh to detection `j` (`fresh_pose`) and stores the
     /// fit if its depth is believable (REFIND_DEPTH_RATIO); returns whether
-    /// it did. Serves a track found again and one facing about
-    /// (FLIP_AFTER_SWAPS).
+    /// it did. Serves a track found again, one facing about
+    /// (FLIP_AFTER_SWAPS) and one in its person's depth mirror
+    /// (MIRROR_AFTER).
     pub(super) fn restart(&mut self, i: usize, j: usize) -> bool {
         let (obs, score) = (self.obs[j], self.scores[j]);
         let was = self.tracks[i].q[dof::TZ];

@@ -490,7 +490,8 @@ impl Tracker {
 
     /// Track `i` matched detection `j`, `swapped` if with left and right
     /// swapped: fitted to it, or started again from it as labelled after
-    /// FLIP_AFTER_SWAPS swaps in a row.
+    /// FLIP_AFTER_SWAPS swaps in a row or MIRROR_AFTER matches with the
+    /// nose on the other side (`face_mirrored`).
     fn hit(&mut self, i: usize, j: usize, swapped: bool) -> Option<Event> {
         let t = &mut self.tracks[i];
         t.swap_run = if swapped { t.swap_run + 1 } else { 0 };
