@@ -34,7 +34,18 @@ pub type Vector = SVector<f64, NUM_DOFS>;
 const LIMIT_SCALE: f64 = 30.0;
 /// Acceleration scales: per metre of a root translation, per radian of a rotation.
 const ACCEL_TRANSLATION: f64 = 20.0;
-const ACCEL_ROTATION: f64 = 10.0;
+/// Was 10 (set with the scripted scenes of the first benchmark). Against
+/// real motion it held limbs back: a joint turning 0.7 rad faster than
+/// predicted cost more than both its keypoints seen surely could pay, so
+/// a dancer's raised arm stayed down while the detector saw it up, and the
+/// association cost grew until the track was lost (kiosk seed 10). Measured
+/// on the bench's tuning part (twelve seeds) at 10, 8, 7, 6 and 5 (weights
+/// 1, 0.64, 0.49, 0.36, 0.25): street 139.8 / 131.1 / 128.6 / 127.1 /
+/// 126.4 mm, dance 217.0 / 212.5 / 206.3 / 198.9 / 195.9, run 183.0 /
+/// 169.1 / 165.4 / 161.6 / 160.1, kiosk switches 2 / 0 / 0 / 3 / 3. The
+/// root's (20) alone at half its weight: duplicates 66 -> 8 in the street,
+/// MPJPE unchanged, switches in the scripted moves 0 -> 3; not taken.
+const ACCEL_ROTATION: f64 = 7.0;
 const ARM_PRIOR: f64 = 0.15;
 const LEG_PRIOR: f64 = 0.5;
 /// Hip flexion has a joint prior, the way gait data is distributed: the two
