@@ -35,16 +35,18 @@ const LIMIT_SCALE: f64 = 30.0;
 /// Acceleration scales: per metre of a root translation, per radian of a rotation.
 const ACCEL_TRANSLATION: f64 = 20.0;
 /// Was 10 (set with the scripted scenes of the first benchmark). Against
-/// real motion it held limbs back: a joint turning 0.7 rad faster than
-/// predicted cost more than both its keypoints seen surely could pay, so
+/// real motion it held limbs back: a joint turned 0.8 rad beyond its
+/// prediction cost 1.9, more than two keypoints seen at 0.8 pay (1.6), so
 /// a dancer's raised arm stayed down while the detector saw it up, and the
 /// association cost grew until the track was lost (kiosk seed 10). Measured
 /// on the bench's tuning part (twelve seeds) at 10, 8, 7, 6 and 5 (weights
 /// 1, 0.64, 0.49, 0.36, 0.25): street 139.8 / 131.1 / 128.6 / 127.1 /
 /// 126.4 mm, dance 217.0 / 212.5 / 206.3 / 198.9 / 195.9, run 183.0 /
 /// 169.1 / 165.4 / 161.6 / 160.1, kiosk switches 2 / 0 / 0 / 3 / 3. The
-/// root's (20) alone at half its weight: duplicates 66 -> 8 in the street,
-/// MPJPE unchanged, switches in the scripted moves 0 -> 3; not taken.
+/// root's (20) at half its weight, alone: street duplicates 66 -> 8,
+/// street MPJPE 139.8 -> 141.7, switches in the scripted moves 0 -> 3; at
+/// 0.56 of it with the joints' at 7: street duplicates 55 -> 8, kiosk
+/// switches 0 -> 4. Not taken.
 const ACCEL_ROTATION: f64 = 7.0;
 const ARM_PRIOR: f64 = 0.15;
 const LEG_PRIOR: f64 = 0.5;

@@ -439,7 +439,7 @@ fn a_runner_turning_about_is_not_tracked_facing_away() {
     // 2 duplicate person-frames before the scene hid the faces of heads
     // turned away (2026-12-20), 6 since: the runner's tracks leaving and
     // coming back; with the joints' acceleration prior at half its weight
-    // (ACCEL_ROTATION 10 -> 7) none, and 7 switches where there were 6.
+    // (ACCEL_ROTATION 10 -> 7) none, and 7 switches (the bound was 6).
     assert!(r.duplicates <= 6 && r.id_switches <= 7, "{r}");
 }
 
