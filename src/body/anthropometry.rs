@@ -28,6 +28,11 @@ pub struct BodyDims {
     pub eye_above_shoulder: f64,
     /// Ears (tragion) above the shoulder line.
     pub ear_above_shoulder: f64,
+    /// The face's size (eyes, nose and ears apart) over the skeleton's
+    /// average head: 1 for every skeleton the tracker builds (head sizes
+    /// hardly follow stature, R² <= 0.14); the cabin's generator varies it
+    /// by [`HEAD_SIZE_CV`], as people's heads do.
+    pub head_scale: f64,
 }
 
 /// Mean of men's and women's ANSUR II lines: (slope, intercept in mm).
@@ -52,6 +57,10 @@ pub const ADULT_STATURE_SD_M: f64 = 0.092;
 /// uncertainty a stature from the eye height keeps however many frames
 /// measured it.
 pub const HEIGHT_RATIO_SD_M: f64 = 0.015;
+/// Relative spread of adult head sizes: ANSUR II head length, men 7.0 of
+/// 199.5 mm, women 7.4 of 189.8 mm (R² on stature 0.13-0.14, so nearly all
+/// of it is left at a given stature).
+pub const HEAD_SIZE_CV: f64 = 0.037;
 /// Drillis & Contini eye height as a proportion of stature.
 const EYE_HEIGHT_RATIO: f64 = 0.936;
 
@@ -79,6 +88,7 @@ impl BodyDims {
             hip_width: line(BICRISTAL, h),
             eye_above_shoulder: EYE_HEIGHT_RATIO * h - shoulder,
             ear_above_shoulder: h - line(TRAGION_TO_TOP, h) - shoulder,
+            head_scale: 1.0,
         }
     }
 

@@ -211,11 +211,12 @@ impl Skeleton {
         let (_, head) = b.ball(chest, neck_at, dof::NECK);
         let eye_y = -d.eye_above_shoulder;
         let ear_y = -d.ear_above_shoulder;
-        let nose = b.fixed(head, DVec3::new(0.0, eye_y + 0.035, -0.10));
-        let leye = b.fixed(head, DVec3::new(0.032, eye_y, -0.08));
-        let reye = b.fixed(head, DVec3::new(-0.032, eye_y, -0.08));
-        let lear = b.fixed(head, DVec3::new(0.073, ear_y, 0.0));
-        let rear = b.fixed(head, DVec3::new(-0.073, ear_y, 0.0));
+        let k = d.head_scale;
+        let nose = b.fixed(head, DVec3::new(0.0, eye_y + 0.035 * k, -0.10 * k));
+        let leye = b.fixed(head, DVec3::new(0.032 * k, eye_y, -0.08 * k));
+        let reye = b.fixed(head, DVec3::new(-0.032 * k, eye_y, -0.08 * k));
+        let lear = b.fixed(head, DVec3::new(0.073 * k, ear_y, 0.0));
+        let rear = b.fixed(head, DVec3::new(-0.073 * k, ear_y, 0.0));
         let half_sw = d.shoulder_width / 2.0;
         let (lsho, lua) = b.ball(chest, DVec3::new(half_sw, -d.torso, 0.0), dof::L_SHOULDER);
         let lelb = b.push(

@@ -23,7 +23,8 @@
 
 use super::clips::Part;
 use super::moves::{smooth, window};
-use super::scene::{floor_point, Figure};
+use super::scene::{floor_point, normal, Figure};
+use crate::body::anthropometry::HEAD_SIZE_CV;
 use crate::body::skeleton::{dof, Skeleton, NUM_DOFS};
 use crate::body::{BodyDims, Pose};
 use crate::camera::Floor;
@@ -276,9 +277,19 @@ struct Occupant {
 }
 
 impl Occupant {
-    fn new(seat: Seat, role: Role, t_in: f64, part: Part, rng: &mut SmallRng) -> Occupant {
+    /// An occupant of `seat` drawn from `rng`, whose face is `head_scale`
+    /// of the average head.
+    fn new(
+        seat: Seat,
+        role: Role,
+        t_in: f64,
+        part: Part,
+        rng: &mut SmallRng,
+        head_scale: f64,
+    ) -> Occupant {
         let f: [f64; 8] = std::array::from_fn(|_| rng.random_range(0.94..1.06));
         let dims = BodyDims::from_stature(rng.random_range(1.55..1.95)).scaled(&f);
+        let dims = BodyDims { head_scale, ..dims };
         let (width, gap) = match part {
             Part::Tune => ((1.4, 2.4), (0.4, 1.6)),
             Part::Held => ((1.0, 1.8), (0.2, 1.0)),
@@ -421,6 +432,19 @@ impl Figure for Occupant {
     }
 }
 
+/// Mixed into a scene's seed for the stream its occupants' head sizes are
+/// drawn from ([`head_scale`]).
+const HEADS_SALT: u64 = 0x6865_6164_735f_5f31;
+
+/// One occupant's face size over the skeleton's average head: normal with
+/// the spread of adult heads ([`HEAD_SIZE_CV`]), within 2.5 of it. Only the
+/// cabin's heads vary: a face there is 50-100 px wide, so 3.7 % of it is 2-4
+/// px; in the other scenes (2.5-9 m) it is a pixel or less.
+fn head_scale(rng: &mut SmallRng) -> f64 {
+    let cv = HEAD_SIZE_CV;
+    (1.0 + cv * normal(rng)).clamp(1.0 - 2.5 * cv, 1.0 + 2.5 * cv)
+}
+
 /// The four occupants of a `cabin` scene of `part`, from their own random
 /// stream of `seed`: the driver, the front passenger, two in the rear, one
 /// of them getting in late.
@@ -429,6 +453,9 @@ pub(super) fn cast(part: Part, seed: u64) -> Vec<Box<dyn Figure>> {
     let mut rng = SmallRng::seed_from_u64(seed ^ salt);
     let c = car(part);
     let late = rng.random_range(c.late_from.0..c.late_from.1);
+    // Head sizes from a stream of their own, so that the rest of the cast
+    // is drawn as before head sizes varied.
+    let mut heads = SmallRng::seed_from_u64(seed ^ salt ^ HEADS_SALT);
     let people = c.seats.iter().enumerate().map(|(i, &seat)| {
         let role = if i == 0 {
             Role::Driver
@@ -436,7 +463,14 @@ pub(super) fn cast(part: Part, seed: u64) -> Vec<Box<dyn Figure>> {
             Role::Passenger
         };
         let t_in = if i == c.late_seat { late } else { 0.0 };
-        let o: Box<dyn Figure> = Box::new(Occupant::new(seat, role, t_in, part, &mut rng));
+        let o: Box<dyn Figure> = Box::new(Occupant::new(
+            seat,
+            role,
+            t_in,
+            part,
+            &mut rng,
+            head_scale(&mut heads),
+        ));
         o
     });
     people.collect()
@@ -508,7 +542,7 @@ mod tests {
                 } else {
                     Role::Passenger
                 };
-                let o = Occupant::new(seat, role, 2.0 * i as f64, part, &mut rng);
+                let o = Occupant::new(seat, role, 2.0 * i as f64, part, &mut rng, 1.0);
                 assert!(!o.episodes.is_empty());
                 for f in 0..360 {
                     let q = o.angles(f as f64 / 30.0);
@@ -519,6 +553,46 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn an_occupants_head_size_changes_their_face_alone() {
+        let seat = car(Part::Tune).seats[0];
+        let make = |k| {
+            Occupant::new(
+                seat,
+                Role::Driver,
+                0.0,
+                Part::Tune,
+                &mut SmallRng::seed_from_u64(3),
+                k,
+            )
+        };
+        let (a, b) = (make(1.0), make(1.08));
+        assert_eq!(a.episodes, b.episodes);
+        assert_eq!(a.angles(4.0), b.angles(4.0));
+        let (mut pa, mut pb) = (Pose::default(), Pose::default());
+        a.skel.forward(&a.angles(4.0), &mut pa);
+        b.skel.forward(&b.angles(4.0), &mut pb);
+        let ears = |o: &Occupant, p: &Pose| {
+            o.skel
+                .site(p, coco::LEFT_EAR)
+                .distance(o.skel.site(p, coco::RIGHT_EAR))
+        };
+        assert!((ears(&b, &pb) / ears(&a, &pa) - 1.08).abs() < 1e-9);
+        for k in coco::LEFT_SHOULDER..coco::NUM_KEYPOINTS {
+            assert!(
+                a.skel.site(&pa, k).distance(b.skel.site(&pb, k)) < 1e-12,
+                "{k}"
+            );
+        }
+        // The draws: the adults' spread, within 2.5 of it.
+        let mut rng = SmallRng::seed_from_u64(5);
+        let draws: Vec<f64> = (0..4000).map(|_| head_scale(&mut rng)).collect();
+        let sd = (draws.iter().map(|k| (k - 1.0).powi(2)).sum::<f64>() / 4000.0).sqrt();
+        assert!((sd - HEAD_SIZE_CV).abs() < 0.003, "{sd}");
+        let bound = 2.5 * HEAD_SIZE_CV + 1e-12;
+        assert!(draws.iter().all(|k| (k - 1.0).abs() <= bound));
     }
 
     #[test]
