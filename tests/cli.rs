@@ -152,6 +152,16 @@ fn config_faults_exit_78_naming_the_key() {
     let ok = write("ok.toml", CAMERA);
     let o = mocapd(&["check-config", &ok], "");
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("no effect"), "{}", stderr(&o));
+    // Valid but without effect: a warning naming the keys, exit 0.
+    let tilted = write("tilted.toml", &format!("{CAMERA}pitch_deg = 24.0\n"));
+    let o = mocapd(&["check-config", &tilted], "");
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("tilted.toml") && e.contains("camera.pitch_deg = 24") && e.contains("height_m"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -375,7 +375,29 @@ impl Config {
             path: path.display().to_string(),
             source,
         })?;
-        Config::from_toml(&text, &path.display().to_string())
+        let cfg = Config::from_toml(&text, &path.display().to_string())?;
+        for n in cfg.notices() {
+            tracing::warn!("{}: {n}", path.display());
+        }
+        Ok(cfg)
+    }
+
+    /// What a valid config says that has no effect, each naming its keys
+    /// (logged as warnings when a config is loaded).
+    pub fn notices(&self) -> Vec<String> {
+        let c = &self.camera;
+        let mut n = Vec::new();
+        if c.height_m.is_none() {
+            for (key, v) in [("pitch_deg", c.pitch_deg), ("roll_deg", c.roll_deg)] {
+                if v != 0.0 {
+                    n.push(format!(
+                        "camera.{key} = {v} has no effect without camera.height_m \
+                         (the mounting angles place the floor plane, which needs the height)"
+                    ));
+                }
+            }
+        }
+        n
     }
 
     /// Every problem of the config, each naming its key path; empty if fine.
@@ -676,6 +698,24 @@ mod tests {
         let c = Config::from_toml(MIN, "t.toml").unwrap();
         assert!(c.tracking.personalize_skeleton && c.tracking.localize_init);
         assert_eq!(c.fit.iterations, 6);
+    }
+
+    #[test]
+    fn mounting_angles_without_a_height_are_noticed() {
+        let angles = format!("{MIN}pitch_deg = 24.0\nroll_deg = -2.0\n");
+        let n = Config::from_toml(&angles, "t.toml").unwrap().notices();
+        assert_eq!(n.len(), 2, "{n:?}");
+        assert!(n[0].contains("camera.pitch_deg = 24") && n[0].contains("camera.height_m"));
+        assert!(n[1].contains("camera.roll_deg = -2"));
+        let mounted = format!("{angles}height_m = 1.2\n");
+        assert!(Config::from_toml(&mounted, "t.toml")
+            .unwrap()
+            .notices()
+            .is_empty());
+        assert!(Config::from_toml(MIN, "t.toml")
+            .unwrap()
+            .notices()
+            .is_empty());
     }
 
     #[test]
