@@ -6,14 +6,14 @@
 //! performs no heap allocation.
 //!
 //! The problem solved is the gated assignment: every row and every column may
-//! stay unassigned at cost `gate`, and pairs costing more than `gate` (or with
+//! stay unassigned at cost `gate / 2`, and pairs costing more than `gate` (or with
 //! a non-finite cost) are forbidden. Internally this is the square
 //! `(rows + cols)` matrix
 //!
 //! ```text
 //!            cols         rows
-//!   rows [ cost / inf | gate ... ]
-//!   cols [ gate ...   |    0     ]
+//!   rows [ cost / inf | gate/2 ... ]
+//!   cols [ gate/2 ... |     0      ]
 //! ```
 //!
 //! where forbidden pairs cost +inf, which the shortest-path search never
@@ -68,9 +68,13 @@ impl Assigner {
     /// Solves the gated assignment for the row-major `rows x cols` matrix
     /// `cost` and returns, per row, the assigned column or `None`.
     ///
-    /// Minimises `sum(assigned costs) + gate * (unassigned rows + unassigned
-    /// cols)`. A pair is allowed iff its cost is finite and `<= gate`; every
-    /// returned pair is allowed. `gate` NaN or `-inf` assigns nothing; `gate
+    /// Minimises `sum(assigned costs) + gate / 2 * (unassigned rows +
+    /// unassigned cols)`: a row and a column left apart cost one gate, what
+    /// the dearest allowed pair costs, so two dear pairs crosswise (a track
+    /// lagging behind a person who passes behind another, taking that one's
+    /// detection) do not beat one cheap pair and two left apart, as they did
+    /// at a gate per side (anything under two gates). A pair is allowed iff
+    /// its cost is finite and `<= gate`; every returned pair is allowed. `gate` NaN or `-inf` assigns nothing; `gate
     /// = +inf` allows every finite pair and yields a maximum-cardinality
     /// matching of minimum cost (the padding then uses a finite stand-in
     /// larger than the sum of all |costs|, which must itself be finite).
@@ -101,7 +105,7 @@ impl Assigner {
             return &self.row_out[..rows];
         }
         let pad = if gate.is_finite() {
-            gate
+            0.5 * gate
         } else {
             // +inf: any pad > sum|c| makes one more match always worth it.
             let abs_sum = cost.iter().filter(|c| c.is_finite()).map(|c| c.abs());
@@ -214,12 +218,12 @@ mod tests {
     }
 
     /// Checks one-to-one, gating, and row/column views agreeing; returns the
-    /// total cost scaled to i64 (assigned costs + gate per unassigned side).
+    /// total cost scaled to i64 (assigned costs + gate / 2 per unassigned side).
     fn check(a: &Assigner, cost: &[f64], rows: usize, cols: usize, gate: f64) -> i64 {
         let ra = a.row_assignment();
         let ca = a.col_assignment();
         assert_eq!((ra.len(), ca.len()), (rows, cols));
-        let g = (gate * SCALE).round() as i64;
+        let g = (0.5 * gate * SCALE).round() as i64;
         let mut total = 0i64;
         let mut matched = 0i64;
         for (i, r) in ra.iter().enumerate() {
@@ -236,7 +240,7 @@ mod tests {
 
     fn oracle(cost: &[f64], rows: usize, cols: usize, gate: f64) -> i64 {
         let n = rows + cols;
-        let g = (gate * SCALE).round() as i64;
+        let g = (0.5 * gate * SCALE).round() as i64;
         let mut m = Matrix::new(n, n, 0i64);
         for i in 0..n {
             for j in 0..n {
@@ -269,6 +273,25 @@ mod tests {
         // Gate 1.5: only (0,0) and (1,0) allowed; a single match.
         assert_eq!(a.solve(&cost, 2, 2, 1.5), &[Some(0), None]);
         assert_eq!(a.col_assignment(), &[Some(0), None]);
+    }
+
+    #[test]
+    fn two_dear_pairs_crosswise_do_not_beat_one_cheap_pair() {
+        // Street-held seed 105, frame 96 (exact keypoints): the standing
+        // player's track (row 0) and the runner's (row 1), lagging as the
+        // runner passes behind; the player's detection (col 0), the
+        // runner's half-hidden one (col 1, just over the gate from row 1).
+        let cost = [0.094, 0.857, 0.591, 1.032];
+        let mut a = Assigner::new(2);
+        // At a gate per unassigned side the cross (1.448) beat 0.094 + 2.
+        assert_eq!(a.solve(&cost, 2, 2, 1.0), &[Some(0), None]);
+        assert_eq!(check(&a, &cost, 2, 2, 1.0), 1_094_000);
+        // With the runner's pair under the gate both are matched; a cross
+        // that costs less than the direct pairs is still taken.
+        let seen = [0.094, 0.857, 0.591, 0.4];
+        assert_eq!(a.solve(&seen, 2, 2, 1.0), &[Some(0), Some(1)]);
+        let cross = [0.5, 0.2, 0.3, 0.9];
+        assert_eq!(a.solve(&cross, 2, 2, 1.0), &[Some(1), Some(0)]);
     }
 
     #[test]
