@@ -437,9 +437,9 @@ impl Figure for Occupant {
 const HEADS_SALT: u64 = 0x6865_6164_735f_5f31;
 
 /// One occupant's face size over the skeleton's average head: normal with
-/// the spread of adult heads ([`HEAD_SIZE_CV`]), within 2.5 of it. Only the
-/// cabin's heads vary: a face there is 50-100 px wide, so 3.7 % of it is 2-4
-/// px; in the other scenes (2.5-9 m) it is a pixel or less.
+/// the spread of adult heads ([`HEAD_SIZE_CV`]), clamped to 2.5 times it.
+/// Only the cabin's heads vary: a face there is 50-100 px wide, so 3.7 % of
+/// it is 2-4 px; in the other scenes (2.5-9 m) it is a pixel or less.
 fn head_scale(rng: &mut SmallRng) -> f64 {
     let cv = HEAD_SIZE_CV;
     (1.0 + cv * normal(rng)).clamp(1.0 - 2.5 * cv, 1.0 + 2.5 * cv)

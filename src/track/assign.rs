@@ -6,8 +6,8 @@
 //! performs no heap allocation.
 //!
 //! The problem solved is the gated assignment: every row and every column may
-//! stay unassigned at cost `gate / 2`, and pairs costing more than `gate` (or with
-//! a non-finite cost) are forbidden. Internally this is the square
+//! stay unassigned at cost `gate / 2`, and pairs costing more than `gate`
+//! (or with a non-finite cost) are forbidden. Internally this is the square
 //! `(rows + cols)` matrix
 //!
 //! ```text
@@ -72,9 +72,9 @@ impl Assigner {
     /// unassigned cols)`: a row and a column left apart cost one gate, what
     /// the dearest allowed pair costs, so two dear pairs crosswise (a track
     /// lagging behind a person who passes behind another, taking that one's
-    /// detection) do not beat one cheap pair and two left apart, as they did
-    /// at a gate per side (anything under two gates). A pair is allowed iff
-    /// its cost is finite and `<= gate`; every returned pair is allowed. `gate` NaN or `-inf` assigns nothing; `gate
+    /// detection) do not beat one cheap pair with a row and a column left
+    /// apart. A pair is allowed iff its cost is finite and `<= gate`; every
+    /// returned pair is allowed. `gate` NaN or `-inf` assigns nothing; `gate
     /// = +inf` allows every finite pair and yields a maximum-cardinality
     /// matching of minimum cost (the padding then uses a finite stand-in
     /// larger than the sum of all |costs|, which must itself be finite).
