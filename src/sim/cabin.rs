@@ -586,7 +586,7 @@ mod tests {
                 "{k}"
             );
         }
-        // The draws: the adults' spread, within 2.5 of it.
+        // The draws: the adults' spread, clamped to 2.5 times it.
         let mut rng = SmallRng::seed_from_u64(5);
         let draws: Vec<f64> = (0..4000).map(|_| head_scale(&mut rng)).collect();
         let sd = (draws.iter().map(|k| (k - 1.0).powi(2)).sum::<f64>() / 4000.0).sqrt();

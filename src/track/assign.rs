@@ -20,6 +20,10 @@
 //! crosses (same as any large finite value: the dummy blocks always admit a
 //! finite perfect matching).
 
+/// What a row or a column left unassigned costs, in gates: half, so that a
+/// row and a column left apart cost what the dearest allowed pair costs.
+const UNASSIGNED_GATES: f64 = 0.5;
+
 /// Preallocated solver for gated one-to-one assignment.
 #[derive(Debug, Clone)]
 pub struct Assigner {
@@ -105,7 +109,7 @@ impl Assigner {
             return &self.row_out[..rows];
         }
         let pad = if gate.is_finite() {
-            0.5 * gate
+            UNASSIGNED_GATES * gate
         } else {
             // +inf: any pad > sum|c| makes one more match always worth it.
             let abs_sum = cost.iter().filter(|c| c.is_finite()).map(|c| c.abs());
@@ -217,13 +221,18 @@ mod tests {
         c.is_finite() && c <= gate
     }
 
+    /// A side left unassigned at `gate`, scaled to i64.
+    fn unassigned(gate: f64) -> i64 {
+        (UNASSIGNED_GATES * gate * SCALE).round() as i64
+    }
+
     /// Checks one-to-one, gating, and row/column views agreeing; returns the
     /// total cost scaled to i64 (assigned costs + gate / 2 per unassigned side).
     fn check(a: &Assigner, cost: &[f64], rows: usize, cols: usize, gate: f64) -> i64 {
         let ra = a.row_assignment();
         let ca = a.col_assignment();
         assert_eq!((ra.len(), ca.len()), (rows, cols));
-        let g = (0.5 * gate * SCALE).round() as i64;
+        let g = unassigned(gate);
         let mut total = 0i64;
         let mut matched = 0i64;
         for (i, r) in ra.iter().enumerate() {
@@ -240,7 +249,7 @@ mod tests {
 
     fn oracle(cost: &[f64], rows: usize, cols: usize, gate: f64) -> i64 {
         let n = rows + cols;
-        let g = (0.5 * gate * SCALE).round() as i64;
+        let g = unassigned(gate);
         let mut m = Matrix::new(n, n, 0i64);
         for i in 0..n {
             for j in 0..n {
