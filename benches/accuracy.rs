@@ -33,9 +33,6 @@ macro_rules! paper_optimiser {
 }
 const PAPER_OPTIMISER: &str = paper_optimiser!();
 
-/// The `[tracking]` keys of configs/in-car-can.toml (occupants seen chest-up).
-const IN_CAR: &str = "[tracking]\nmax_persons = 5\nbirth_score = 0.3\ndeath_s = 1.0\n";
-
 fn main() {
     let extra = std::env::var("MOCAPD_BENCH_EXTRA")
         .unwrap_or_default()
@@ -154,25 +151,30 @@ fn parts(title: &str, extra: &str, seeds: u64, scenes: &[Scenario]) {
     for &scenario in scenes {
         let part = scenario.part().expect("the scene has a part");
         let first = if part == Part::Tune { 1 } else { 101 };
+        let mut pool = Vec::new();
         for (label, noise) in [("noisy (default)", 1.0), ("exact keypoints", 0.0)] {
             let (rows, times) = runs(scenario, first..first + seeds, noise, extra);
             row(scenario.name(), label, &rows, &times);
-            if noise == 0.0 {
-                continue;
-            }
-            for m in rows.iter().flat_map(|r| r.per_motion.iter()) {
-                let key = (part, m.motion.clone());
-                pooled.entry(key).or_default().add(m);
+            if noise > 0.0 {
+                pool = rows;
             }
         }
         if scenario.seated() {
-            // What configs/in-car-can.toml tells a cabin user to set.
-            let toml = merge(IN_CAR, extra);
+            // What configs/in-car-can.toml tells a cabin user to set, and
+            // what the motion classes of seated people pool.
+            let toml = merge(&mocapd::sim::in_car_keys(), extra);
             let (rows, times) = runs(scenario, first..first + seeds, 1.0, &toml);
             row(scenario.name(), "noisy, in-car cfg", &rows, &times);
+            pool = rows;
+        }
+        for m in pool.iter().flat_map(|r| r.per_motion.iter()) {
+            let key = (part, m.motion.clone());
+            pooled.entry(key).or_default().add(m);
         }
     }
-    println!("\nPer motion class (noisy detections, pooled over scenes and seeds)");
+    println!(
+        "\nPer motion class (noisy detections, pooled over scenes and seeds; seated scenes with the in-car config)"
+    );
     println!(
         "{:<11} {:<9} {:>7} {:>6} {:>7} {:>7} {:>7} {:>6} {:>6}",
         "motion", "part", "persons", "recall", "MPJPE", "PA-MPJ", "root m", "root%", "hgt m"

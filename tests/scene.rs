@@ -180,16 +180,13 @@ fn ablations_rank_like_the_paper() {
     );
 }
 
-/// The in-car config's tracking (`configs/in-car-can.toml`).
-const IN_CAR: &str = "[tracking]\nmax_persons = 5\nbirth_score = 0.3\ndeath_s = 1.0\n";
-
 #[test]
 fn every_occupant_of_the_cabin_is_counted() {
     // Rear passengers show their face and one shoulder over the headrests
     // (6-7 keypoints): they start from the face's size. On this seed: count
     // accuracy 0.981, passenger recall 0.992; both shoulders required for a
     // birth, 0.000 and 0.33.
-    let (r, _) = run("cabin", IN_CAR);
+    let (r, _) = run("cabin", &mocapd::sim::in_car_keys());
     eprintln!("{r}");
     assert!(r.count_accuracy >= 0.9, "{r}");
     let passengers = r.per_motion.iter().find(|m| m.motion == "passenger");

@@ -14,6 +14,7 @@ pub mod log;
 pub mod mqtt;
 pub mod uart;
 
+use crate::fit::Posture;
 pub use can::CanSinkConfig;
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
 pub use log::{LogConfig, LogFormat};
@@ -265,7 +266,7 @@ pub struct FitConfig {
     /// axis), as a fraction of `w_accel`'s; a person partly behind a nearer
     /// one keeps at least the full weight.
     pub accel_depth: f64,
-    /// Weight of the pull towards a neutral standing posture.
+    /// Weight of the pull towards the neutral posture (`posture`).
     pub w_pose: f64,
     /// Weight of the foot-contact term (used when the floor plane is known).
     pub w_floor: f64,
@@ -274,6 +275,17 @@ pub struct FitConfig {
     pub w_prior: f64,
     /// "gauss-newton" (default) or "gradient" (the paper's plain gradient ascent).
     pub solver: String,
+    /// The posture `w_pose` pulls towards: "standing" (default) or
+    /// "seated" (`fit::Posture`).
+    pub posture: String,
+}
+
+impl FitConfig {
+    /// The posture `posture` names (standing where validation would
+    /// refuse it).
+    pub fn posture(&self) -> Posture {
+        Posture::from_name(&self.posture).unwrap_or_default()
+    }
 }
 
 impl Default for FitConfig {
@@ -292,6 +304,7 @@ impl Default for FitConfig {
             w_floor: 0.3,
             w_prior: 0.05,
             solver: "gauss-newton".into(),
+            posture: "standing".into(),
         }
     }
 }
@@ -571,6 +584,13 @@ impl Config {
                 f.solver
             ));
         }
+        if Posture::from_name(&f.posture).is_none() {
+            p.push(format!(
+                "fit.posture = \"{}\" is not known (use \"{}\")",
+                f.posture,
+                Posture::NAMES.join("\" or \"")
+            ));
+        }
         p
     }
 }
@@ -767,6 +787,23 @@ mod tests {
         let firm = format!("{MIN}[fit]\naccel_depth = 1.0\n");
         let c = Config::from_toml(&firm, "t.toml").unwrap();
         assert_eq!(c.fit.accel_depth, 1.0);
+    }
+
+    #[test]
+    fn the_posture_defaults_to_standing_and_an_unknown_one_is_named() {
+        let c = Config::from_toml(MIN, "t.toml").unwrap();
+        assert_eq!(c.fit.posture(), Posture::Standing);
+        let seated = format!("{MIN}[fit]\nposture = \"seated\"\n");
+        let c = Config::from_toml(&seated, "t.toml").unwrap();
+        assert_eq!(c.fit.posture(), Posture::Seated);
+        let text = format!("{MIN}[fit]\nposture = \"sitting\"\niterations = 0\n");
+        let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
+        assert!(
+            e.contains("fit.posture = \"sitting\" is not known (use \"standing\" or \"seated\")"),
+            "{e}"
+        );
+        // Listed with the section's other problems, not instead of them.
+        assert!(e.contains("fit.iterations"), "{e}");
     }
 
     #[test]

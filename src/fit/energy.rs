@@ -5,8 +5,9 @@
 //!      + w_L sum_d (s_L * violation_d)^2                                (joint limits)
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration;
 //!        the root's depth's times `fit.accel_depth`)
-//!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior)
-//!      + w_P (p_H * (hip_flex_L + hip_flex_R))^2                        (hips' common mode)
+//!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior: the
+//!        neutral of `fit.posture`, `posture::Posture`)
+//!      + w_P (p_H * (hip_flex_L + hip_flex_R - 2 neutral_hip))^2        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
 //!        the lower of the feet that may touch, none in a run's flight;
 //!        Welsch-robust at HIDDEN_FLOOR_M for a foot out of view)
@@ -19,6 +20,7 @@
 //! sigma^2 per keypoint. `q_pred` is the constant-velocity prediction
 //! 2 q[t-1] - q[t-2], so (q - q_pred) is the parameters' acceleration.
 
+use super::posture::Posture;
 use super::prior::{self, Mixture};
 use crate::body::skeleton::{dof, LIMITS};
 use crate::body::{Pose, Skeleton, NUM_DOFS};
@@ -139,30 +141,8 @@ pub struct Weights {
     pub w_floor: f64,
     /// The learned prior's weight (`prior::Mixture::learned`); 0 = off.
     pub w_prior: f64,
-}
-
-/// Neutral shoulder abduction: relaxed arms hang about 9 degrees away from
-/// the body. (Chosen from anatomy, not tuned: 0.3 scored better on the
-/// benchmark's gesturing people, which would be fitting our own scenes.)
-const ABD: f64 = 0.15;
-const ABD_L: usize = dof::L_SHOULDER + 1;
-const ABD_R: usize = dof::R_SHOULDER + 1;
-
-/// The neutral standing posture the pose prior pulls towards.
-pub fn neutral(d: usize) -> f64 {
-    match d {
-        dof::L_ELBOW | dof::R_ELBOW => -0.5,
-        dof::L_SHOULDER | dof::R_SHOULDER => -0.2,
-        ABD_L => -ABD,
-        ABD_R => ABD,
-        dof::L_KNEE | dof::R_KNEE => 0.1,
-        _ => 0.0,
-    }
-}
-
-/// The whole neutral posture (`neutral` per DOF), root at the origin.
-pub fn neutral_pose() -> [f64; NUM_DOFS] {
-    std::array::from_fn(neutral)
+    /// The posture `w_pose` pulls towards (`fit.posture`).
+    pub posture: Posture,
 }
 
 /// Relative stiffness of the pose prior per DOF: the trunk stays upright
@@ -275,13 +255,13 @@ impl Problem<'_> {
     }
 
     /// The hips' common-mode flexion, scaled (see HIP_COMMON_PRIOR).
-    fn hip_common(q: &[f64; NUM_DOFS]) -> f64 {
+    fn hip_common(q: &[f64; NUM_DOFS], posture: Posture) -> f64 {
         let (l, r) = (dof::L_HIP, dof::R_HIP);
-        HIP_COMMON_PRIOR * (q[l] + q[r] - neutral(l) - neutral(r))
+        HIP_COMMON_PRIOR * (q[l] + q[r] - posture.neutral(l) - posture.neutral(r))
     }
 
     fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
-        let mut e = self.w.w_pose * Self::hip_common(q).powi(2);
+        let mut e = self.w.w_pose * Self::hip_common(q, self.w.posture).powi(2);
         for d in 0..NUM_DOFS {
             for (k, r) in self.diagonal_terms(q, d) {
                 e += k * r * r;
@@ -310,7 +290,7 @@ impl Problem<'_> {
             (0.0, 0.0)
         };
         let p = pose_scale(d);
-        let pose = (w.w_pose * p * p, q[d] - neutral(d));
+        let pose = (w.w_pose * p * p, q[d] - w.posture.neutral(d));
         [limit, accel, pose]
     }
 
@@ -432,7 +412,7 @@ impl Problem<'_> {
             }
         }
         // The common mode's residual has the Jacobian HIP_COMMON on both hips.
-        let (w, r) = (self.w.w_pose, Self::hip_common(q));
+        let (w, r) = (self.w.w_pose, Self::hip_common(q, self.w.posture));
         let p = HIP_COMMON_PRIOR;
         for a in [dof::L_HIP, dof::R_HIP] {
             g[a] += w * p * r;
@@ -455,7 +435,7 @@ mod tests {
             q[dof::L_HIP] = dl;
             q[dof::R_HIP] = dr;
             let diag = |d: usize| (pose_scale(d) * q[d]).powi(2);
-            diag(dof::L_HIP) + diag(dof::R_HIP) + Problem::hip_common(&q).powi(2)
+            diag(dof::L_HIP) + diag(dof::R_HIP) + Problem::hip_common(&q, Posture::Standing).powi(2)
         };
         let old = 2.0 * LEG_PRIOR * LEG_PRIOR; // per unit of each mode, before
         assert!((stiffness(1.0, 1.0) - old).abs() < 1e-12);
@@ -501,6 +481,8 @@ mod tests {
                 w_pose: 0.01,
                 w_floor: 0.3,
                 w_prior: 0.05,
+                // The seated neutral moves the hips' common mode too.
+                posture: Posture::Seated,
             },
             floor: Some(Ground {
                 floor: Floor::from_mounting(1.5, 10.0, 0.0),

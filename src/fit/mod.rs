@@ -5,8 +5,10 @@
 pub mod energy;
 pub mod ik;
 pub mod learn;
+pub mod posture;
 pub mod prior;
 pub mod solver;
 
 pub use energy::{Ground, Observation, Problem, Weights};
+pub use posture::Posture;
 pub use solver::{fit, FitStats, Schedule, Solver, Workspace};

@@ -29,7 +29,7 @@ pub const FIRST: usize = dof::SPINE;
 /// at 20-40 degrees, where people stand at 5-15: the retargeted rigs'
 /// crouch), and a prior over them bent our scripted walkers' knees and
 /// moved their ankles in depth (71 -> 150 mm). The hand-made prior
-/// (`energy::neutral`) still holds these four.
+/// (`posture::Posture::neutral`) still holds these four.
 pub const LEGS_FLEXION: [usize; 4] = [dof::L_HIP, dof::R_HIP, dof::L_KNEE, dof::R_KNEE];
 
 pub type Angles = SVector<f64, DIM>;

@@ -191,6 +191,7 @@ mod tests {
     use crate::camera::Camera;
     use crate::coco::NUM_KEYPOINTS;
     use crate::fit::energy::{Observation, Weights};
+    use crate::fit::Posture;
 
     fn setup() -> (Skeleton, Camera, [f64; NUM_DOFS], Observation) {
         let skel = Skeleton::new(BodyDims::from_stature(1.8));
@@ -232,6 +233,7 @@ mod tests {
             w_pose: 0.001,
             w_floor: 0.0,
             w_prior: 0.0,
+            posture: Posture::Standing,
         };
         Problem {
             skel,

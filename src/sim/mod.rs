@@ -267,6 +267,20 @@ impl Scenario {
     }
 }
 
+/// The `[tracking]` and `[fit]` tables of `configs/in-car-can.toml` (what
+/// the README tells a cabin user to set), as TOML: the accuracy bench's and
+/// the tests' in-car runs take them from the shipped file itself.
+pub fn in_car_keys() -> String {
+    let file: toml::Table = include_str!("../../configs/in-car-can.toml")
+        .parse()
+        .expect("configs/in-car-can.toml is TOML");
+    let engine = file
+        .into_iter()
+        .filter(|(table, _)| table == "tracking" || table == "fit")
+        .collect::<toml::Table>();
+    toml::to_string(&engine).expect("TOML tables")
+}
+
 /// A crowd's head count, clamped to 1..=MAX_CROWD.
 fn crowd_size(n: u8) -> usize {
     n.clamp(1, Scenario::MAX_CROWD) as usize

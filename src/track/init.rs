@@ -8,8 +8,8 @@ use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Skeleton, NUM_DOFS};
 use crate::camera::{Camera, Floor};
 use crate::coco::{self, NUM_KEYPOINTS};
-use crate::fit::energy::neutral_pose;
 use crate::fit::Observation;
+use crate::fit::Posture;
 use glam::{DVec2, DVec3};
 
 /// Mean of the observed keypoints among `ks`, if any is seen.
@@ -258,8 +258,9 @@ pub fn initial_pose(
     skel: &Skeleton,
     obs: &Observation,
     anchor: Option<Anchor>,
+    posture: Posture,
 ) -> [f64; NUM_DOFS] {
-    let mut q = neutral_pose();
+    let mut q = posture.pose();
     let f = 0.5 * (cam.fx + cam.fy);
     let shoulders = [coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER];
     let ahead = DVec3::new(0.0, 0.0, 3.0);
@@ -435,7 +436,7 @@ mod tests {
     fn initial_root_depth_follows_torso_length() {
         let (cam, _, skel, obs, q) = scene(1.8);
         assert!(matches!(anchor(&obs), Some(Anchor::Torso { .. })));
-        let q0 = initial_pose(&cam, &skel, &obs, anchor(&obs));
+        let q0 = initial_pose(&cam, &skel, &obs, anchor(&obs), Posture::Standing);
         // Upright torso seen at 10 degrees pitch: foreshortening is small.
         assert!(
             (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ] < 0.03,
@@ -444,12 +445,12 @@ mod tests {
             q[dof::TZ]
         );
         assert_eq!(q0[dof::YAW], 0.0, "faces the camera");
-        let q1 = initial_pose(&cam, &skel, &obs, None);
+        let q1 = initial_pose(&cam, &skel, &obs, None, Posture::Standing);
         assert_eq!((q1[dof::TX], q1[dof::TY], q1[dof::TZ]), (0.0, 0.0, 3.0));
         let mut back = obs;
         back.uv.swap(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER);
         assert!(
-            initial_pose(&cam, &skel, &back, anchor(&back))[dof::YAW] > 3.0,
+            initial_pose(&cam, &skel, &back, anchor(&back), Posture::Standing)[dof::YAW] > 3.0,
             "seen from behind"
         );
     }
@@ -461,7 +462,7 @@ mod tests {
             obs.conf[k] = 0.0;
         }
         assert!(torso_2d(&obs).is_none() && anchor(&obs) == Some(Anchor::Shoulders));
-        let q0 = initial_pose(&cam, &skel, &obs, anchor(&obs));
+        let q0 = initial_pose(&cam, &skel, &obs, anchor(&obs), Posture::Standing);
         let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
         let root_err = DVec3::new(q0[0] - q[0], q0[1] - q[1], q0[2] - q[2]).length();
@@ -477,7 +478,7 @@ mod tests {
             over.conf[k] = 0.0;
         }
         assert_eq!(anchor(&over), Some(Anchor::Head));
-        let q0 = initial_pose(&cam, &skel, &over, anchor(&over));
+        let q0 = initial_pose(&cam, &skel, &over, anchor(&over), Posture::Standing);
         let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
         let root_err = DVec3::new(q0[0] - q[0], q0[1] - q[1], q0[2] - q[2]).length();

@@ -172,7 +172,8 @@ impl Tracker {
         t.feet.update(self.clock, obs, torso);
         refine_height(&self.cam, cfg, t, obs, [true; 2]);
         let placed = Some(anchor).filter(|_| cfg.localize_init);
-        let q0 = init::initial_pose(&self.cam, &t.skel, obs, placed);
+        let posture = self.fit_cfg.posture();
+        let q0 = init::initial_pose(&self.cam, &t.skel, obs, placed, posture);
         let prob = Problem {
             skel: &t.skel,
             cam: &self.cam,
@@ -214,7 +215,7 @@ impl Tracker {
         // explains the image), kept unless the data clearly prefer the first.
         let mut q = best.1;
         for d in LIMB_DOFS {
-            q[d] = fit::energy::neutral(d);
+            q[d] = posture.neutral(d);
         }
         let schedule = Schedule {
             iterations: self.fit_cfg.birth_iterations,

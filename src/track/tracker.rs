@@ -599,6 +599,7 @@ fn weights(f: &FitConfig, size_px: f64, dt: f64) -> Weights {
         w_pose: f.w_pose,
         w_floor: f.w_floor,
         w_prior: f.w_prior,
+        posture: f.posture(),
     }
 }
 

@@ -1,8 +1,9 @@
 //! The tracker's tests: the radial speed cap, the depth's share of the
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
 //! gate, a person hidden behind another, a drifted track found again, the
-//! velocity's decay behind someone, a squatter's hidden feet, a track
-//! facing about and one in the depth mirror of its person.
+//! velocity's decay behind someone, a squatter's hidden feet, seated
+//! occupants' unseen legs, a track facing about and one in the depth
+//! mirror of its person.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -302,6 +303,43 @@ fn a_squatter_whose_feet_are_hidden_is_not_pulled_nearer() {
     assert!(squat.recall >= 0.99 && squat.root_err_pct < 13.0, "{r}");
 }
 
+/// The car's occupants are seen from the chest up, so their legs are
+/// posed by the prior alone: standing, it hung them straight under the
+/// hips; seated (`fit.posture`), on the seat. Cabin seed 1 with the in-car
+/// config, standing -> seated: knees 504 / 497 -> 72 / 71 mm, ankles 639 /
+/// 631 -> 117 / 119; the arms no longer pulled to hang, the upper body
+/// 111.1 -> 99.0 mm and the shoulder centre 9.27 -> 7.95 % of depth.
+#[test]
+fn seated_occupants_unseen_legs_are_posed_on_the_seat() {
+    use crate::coco::{BODY_JOINTS, LEFT_ANKLE, LEFT_KNEE, RIGHT_ANKLE, RIGHT_KNEE};
+    let seated = crate::sim::in_car_keys();
+    assert!(seated.contains("posture = \"seated\""), "{seated}");
+    let standing = seated.replace("\"seated\"", "\"standing\"");
+    let cabin = Scenario::Cabin(crate::sim::Part::Tune);
+    let (sit, _) = run(cabin, 1, &seated);
+    let (stand, _) = run(cabin, 1, &standing);
+    let err = |r: &crate::sim::Report, k: usize| {
+        let j = BODY_JOINTS.iter().position(|&b| b == k).unwrap();
+        r.joint_err_mm[j]
+    };
+    for k in [LEFT_KNEE, RIGHT_KNEE, LEFT_ANKLE, RIGHT_ANKLE] {
+        let (a, b) = (err(&sit, k), err(&stand, k));
+        assert!(
+            a < 0.3 * b,
+            "keypoint {k}: seated {a:.1} mm, standing {b:.1}"
+        );
+    }
+    assert!(sit.upper_mpjpe_mm < stand.upper_mpjpe_mm, "{sit}\n{stand}");
+    assert!(
+        sit.shoulder_err_pct < stand.shoulder_err_pct,
+        "{sit}\n{stand}"
+    );
+    assert!(
+        sit.count_accuracy >= stand.count_accuracy - 0.005,
+        "{sit}\n{stand}"
+    );
+}
+
 /// [`run`] on kiosk seed `seed` (tuning part).
 fn kiosk(seed: u64, extra: &str) -> (crate::sim::Report, TrackerStats) {
     run(Scenario::Kiosk(crate::sim::Part::Tune), seed, extra)
@@ -328,7 +366,7 @@ fn run(scenario: Scenario, seed: u64, extra: &str) -> (crate::sim::Report, Track
 /// swaps left and right, as a detector sometimes does.
 fn standing(cam: &Camera, yaw: f64, swap: bool) -> DetPerson {
     let skel = Skeleton::new(BodyDims::from_stature(1.7));
-    let mut q = fit::energy::neutral_pose();
+    let mut q = fit::Posture::Standing.pose();
     q[dof::TZ] = 5.0;
     q[dof::YAW] = yaw;
     let obs = Observation::perfect(&skel, cam, &q, 0.9);
