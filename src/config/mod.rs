@@ -14,7 +14,7 @@ pub mod log;
 pub mod mqtt;
 pub mod uart;
 
-use crate::fit::Posture;
+use crate::fit::PostureMode;
 pub use can::CanSinkConfig;
 pub use daemon::{JsonlSinkConfig, Pace, PipelineConfig, SinksConfig, SourceConfig};
 pub use log::{LogConfig, LogFormat};
@@ -275,16 +275,17 @@ pub struct FitConfig {
     pub w_prior: f64,
     /// "gauss-newton" (default) or "gradient" (the paper's plain gradient ascent).
     pub solver: String,
-    /// The posture `w_pose` pulls towards: "standing" (default) or
-    /// "seated" (`fit::Posture`).
+    /// The posture `w_pose` pulls towards: "auto" (default: standing, or
+    /// seated while the legs show a seat), "standing" or "seated"
+    /// (`fit::PostureMode`).
     pub posture: String,
 }
 
 impl FitConfig {
-    /// The posture `posture` names (standing where validation would
+    /// The mode `posture` names (the default where validation would
     /// refuse it).
-    pub fn posture(&self) -> Posture {
-        Posture::from_name(&self.posture).unwrap_or_default()
+    pub fn posture(&self) -> PostureMode {
+        PostureMode::from_name(&self.posture).unwrap_or_default()
     }
 }
 
@@ -304,7 +305,7 @@ impl Default for FitConfig {
             w_floor: 0.3,
             w_prior: 0.05,
             solver: "gauss-newton".into(),
-            posture: "standing".into(),
+            posture: "auto".into(),
         }
     }
 }
@@ -584,11 +585,11 @@ impl Config {
                 f.solver
             ));
         }
-        if Posture::from_name(&f.posture).is_none() {
+        if PostureMode::from_name(&f.posture).is_none() {
             p.push(format!(
                 "fit.posture = \"{}\" is not known (use \"{}\")",
                 f.posture,
-                Posture::NAMES.join("\" or \"")
+                PostureMode::NAMES.join("\", \"")
             ));
         }
         p
@@ -709,6 +710,7 @@ fn checked<T>(value: T, problems: Vec<String>, file: &str) -> Result<T, ConfigEr
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fit::Posture;
 
     const MIN: &str =
         "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
@@ -790,16 +792,18 @@ mod tests {
     }
 
     #[test]
-    fn the_posture_defaults_to_standing_and_an_unknown_one_is_named() {
+    fn the_posture_defaults_to_auto_and_an_unknown_one_is_named() {
         let c = Config::from_toml(MIN, "t.toml").unwrap();
-        assert_eq!(c.fit.posture(), Posture::Standing);
+        assert_eq!(c.fit.posture(), PostureMode::Auto);
         let seated = format!("{MIN}[fit]\nposture = \"seated\"\n");
         let c = Config::from_toml(&seated, "t.toml").unwrap();
-        assert_eq!(c.fit.posture(), Posture::Seated);
+        assert_eq!(c.fit.posture(), PostureMode::Always(Posture::Seated));
         let text = format!("{MIN}[fit]\nposture = \"sitting\"\niterations = 0\n");
         let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
         assert!(
-            e.contains("fit.posture = \"sitting\" is not known (use \"standing\" or \"seated\")"),
+            e.contains(
+                "fit.posture = \"sitting\" is not known (use \"auto\", \"standing\", \"seated\")"
+            ),
             "{e}"
         );
         // Listed with the section's other problems, not instead of them.

@@ -10,5 +10,5 @@ pub mod prior;
 pub mod solver;
 
 pub use energy::{Ground, Observation, Problem, Weights};
-pub use posture::Posture;
+pub use posture::{Posture, PostureMode};
 pub use solver::{fit, FitStats, Schedule, Solver, Workspace};

@@ -1,8 +1,10 @@
-//! The neutral postures the pose prior pulls towards (`fit.posture`): a
-//! person standing (the street, a kiosk) or seated (a car, a desk). The
-//! prior weighs every DOF towards its posture's angle (`energy`), a new
-//! track's limbs are fitted again from it (`track::starts`), and a new
-//! track's first fit starts from it (`track::init`).
+//! The neutral postures the pose prior pulls towards: a person standing
+//! (the street, a kiosk) or seated (a car, a desk), and which one a person
+//! is held to (`fit.posture`: one for everyone, or each person's own from
+//! their legs in the image). The prior weighs every DOF towards its
+//! posture's angle (`energy`), a new track's limbs are fitted again from
+//! it (`track::starts`), and a new track's first fit starts from it
+//! (`track::init`).
 //!
 //! Design: a seated person's unseen legs and their reaching arms are where
 //! the standing posture is most wrong. The car's occupants are seen from the
@@ -13,9 +15,19 @@
 //! driving postures ergonomics reports (Porter and Gyi 1998, Park et al.
 //! 2000: trunk-thigh 90-115 degrees, knee 99-138, elbow 86-164, shoulder
 //! flexion 19-75), not fitted to our scenes.
+//!
+//! Seen legs do not free a sitter from the standing posture either: a
+//! sitter facing the camera was fitted with the thighs at most 39 degrees
+//! forward (true about 86): a knee's residual past the robust kernel's
+//! width costs less than the prior's pull. So `auto` (the
+//! default) holds a person seated while the image shows both knees about
+//! level with the hips, a cue from the detection, not from the fit the
+//! prior biases.
 
+use super::energy::Observation;
 use crate::body::skeleton::dof;
 use crate::body::NUM_DOFS;
+use crate::coco;
 
 /// Neutral shoulder abduction: relaxed arms hang about 9 degrees away from
 /// the body. (Chosen from anatomy, not tuned: 0.3 scored better on the
@@ -34,7 +46,7 @@ const SEATED_HIP: f64 = -1.36;
 /// Seated: knees flexed 62 degrees (118 between the thigh and shank).
 const SEATED_KNEE: f64 = 1.08;
 
-/// Which posture the pose prior holds people to.
+/// Which posture the pose prior holds a person to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Posture {
     /// Upright, arms hanging slightly forward, legs straight.
@@ -46,17 +58,82 @@ pub enum Posture {
     Seated,
 }
 
-impl Posture {
-    /// The `fit.posture` names, in the order the config lists them.
-    pub const NAMES: [&'static str; 2] = ["standing", "seated"];
+/// `fit.posture`: one posture for everyone, or each person's own from
+/// their legs in the image (`Posture::shown_by`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PostureMode {
+    /// Standing, seated while the detection shows a seat (`shown_by`);
+    /// the last verdict holds while the legs are not seen.
+    #[default]
+    Auto,
+    Always(Posture),
+}
 
-    /// The posture named `name` (`NAMES`), or None.
-    pub fn from_name(name: &str) -> Option<Posture> {
+/// A knee this share of the 2D torso (shoulders' to hips' midpoint) or
+/// less below its hip in the image shows a seat: a standing person's lies
+/// about 0.8 below, a seated one's about level with it (thighs forward,
+/// towards the camera or across the image). Measured on the bench's tuning
+/// part at 0.35, 0.45 and 0.55.
+const SEAT_KNEE_DROP: f64 = 0.45;
+/// A knee more than this share of the 2D torso above its hip is a leg
+/// thrown up (a kick, a leap, a cartwheel), not a seat.
+const SEAT_KNEE_RISE: f64 = 0.25;
+
+impl PostureMode {
+    /// The `fit.posture` names, in the order the config lists them.
+    pub const NAMES: [&'static str; 3] = ["auto", "standing", "seated"];
+
+    /// The mode named `name` (`NAMES`), or None.
+    pub fn from_name(name: &str) -> Option<PostureMode> {
         match name {
-            "standing" => Some(Posture::Standing),
-            "seated" => Some(Posture::Seated),
+            "auto" => Some(PostureMode::Auto),
+            "standing" => Some(PostureMode::Always(Posture::Standing)),
+            "seated" => Some(PostureMode::Always(Posture::Seated)),
             _ => None,
         }
+    }
+
+    /// The posture for a person seen as `obs` whose fit last used `last`.
+    pub fn posture(self, obs: &Observation, last: Posture) -> Posture {
+        match self {
+            PostureMode::Auto => Posture::shown_by(obs).unwrap_or(last),
+            PostureMode::Always(p) => p,
+        }
+    }
+}
+
+impl Posture {
+    /// What `obs` shows, or None without both shoulders, hips and knees:
+    /// seated when each knee lies between SEAT_KNEE_RISE above its hip and
+    /// SEAT_KNEE_DROP below it, in 2D torso lengths along the image's
+    /// vertical (a bow or a bend, trunk forward and legs straight, keeps
+    /// its knees well below the hips; both knees, so a kick is no seat).
+    pub fn shown_by(obs: &Observation) -> Option<Posture> {
+        use coco::*;
+        let needed = [
+            LEFT_SHOULDER,
+            RIGHT_SHOULDER,
+            LEFT_HIP,
+            RIGHT_HIP,
+            LEFT_KNEE,
+            RIGHT_KNEE,
+        ];
+        if needed.iter().any(|&k| obs.conf[k] <= 0.0) {
+            return None;
+        }
+        let uv = &obs.uv;
+        let shoulders = (uv[LEFT_SHOULDER] + uv[RIGHT_SHOULDER]) * 0.5;
+        let hips = (uv[LEFT_HIP] + uv[RIGHT_HIP]) * 0.5;
+        let torso = shoulders.distance(hips).max(1.0);
+        let seat = [(LEFT_HIP, LEFT_KNEE), (RIGHT_HIP, RIGHT_KNEE)]
+            .iter()
+            .map(|&(h, k)| (uv[k].y - uv[h].y) / torso)
+            .all(|drop| (-SEAT_KNEE_RISE..SEAT_KNEE_DROP).contains(&drop));
+        Some(if seat {
+            Posture::Seated
+        } else {
+            Posture::Standing
+        })
     }
 
     /// The neutral angle of DOF `d` (the root's translation and turn: 0).
@@ -91,12 +168,65 @@ mod tests {
 
     #[test]
     fn names_round_trip_and_unknown_names_are_none() {
-        for name in Posture::NAMES {
-            let p = Posture::from_name(name).expect("a listed name");
-            assert_eq!(Posture::NAMES[p as usize], name);
+        let modes = [
+            PostureMode::Auto,
+            PostureMode::Always(Posture::Standing),
+            PostureMode::Always(Posture::Seated),
+        ];
+        for (name, mode) in PostureMode::NAMES.iter().zip(modes) {
+            assert_eq!(PostureMode::from_name(name), Some(mode));
         }
-        assert_eq!(Posture::from_name("sitting"), None);
-        assert_eq!(Posture::default(), Posture::Standing);
+        assert_eq!(PostureMode::from_name("sitting"), None);
+        assert_eq!(PostureMode::default(), PostureMode::Auto);
+    }
+
+    /// A 1.7 m person 3 m before a pinhole camera at `q`'s pose (root
+    /// translation set here), keypoints `hidden` unseen.
+    fn seen(q: [f64; NUM_DOFS], hidden: &[usize]) -> Observation {
+        use crate::camera::Camera;
+        let skel = Skeleton::new(BodyDims::from_stature(1.7));
+        let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let mut q = q;
+        q[dof::TZ] = 3.0;
+        let mut obs = Observation::perfect(&skel, &cam, &q, 0.8);
+        hidden.iter().for_each(|&k| obs.conf[k] = 0.0);
+        obs
+    }
+
+    #[test]
+    fn the_legs_in_the_image_tell_a_seat() {
+        let (stand, sit) = (Posture::Standing, Posture::Seated);
+        // Facing the camera, thighs towards it; turned side-on, across
+        // the image: both seated.
+        assert_eq!(Posture::shown_by(&seen(sit.pose(), &[])), Some(sit));
+        let mut side = sit.pose();
+        side[dof::YAW] = 1.5;
+        assert_eq!(Posture::shown_by(&seen(side, &[])), Some(sit));
+        // Standing, facing or side-on; bent forward with straight legs.
+        assert_eq!(Posture::shown_by(&seen(stand.pose(), &[])), Some(stand));
+        let mut side = stand.pose();
+        side[dof::YAW] = 1.5;
+        assert_eq!(Posture::shown_by(&seen(side, &[])), Some(stand));
+        let mut bow = stand.pose();
+        (bow[dof::PITCH], bow[dof::SPINE]) = (0.6, 0.9);
+        (bow[dof::L_HIP], bow[dof::R_HIP]) = (-0.6, -0.6);
+        assert_eq!(Posture::shown_by(&seen(bow, &[])), Some(stand));
+        // One knee up (a kick) is no seat; both thrown above the hips
+        // neither.
+        let mut kick = stand.pose();
+        (kick[dof::L_HIP], kick[dof::L_KNEE]) = (-1.5, 1.2);
+        assert_eq!(Posture::shown_by(&seen(kick, &[])), Some(stand));
+        let mut tuck = sit.pose();
+        (tuck[dof::L_HIP], tuck[dof::R_HIP]) = (-2.2, -2.2);
+        (tuck[dof::PITCH], tuck[dof::SPINE]) = (-0.6, -0.4);
+        assert_eq!(Posture::shown_by(&seen(tuck, &[])), Some(stand));
+        // A knee unseen: no verdict, and `auto` keeps the last one.
+        let legless = seen(sit.pose(), &[coco::LEFT_KNEE]);
+        assert_eq!(Posture::shown_by(&legless), None);
+        assert_eq!(PostureMode::Auto.posture(&legless, sit), sit);
+        assert_eq!(PostureMode::Auto.posture(&legless, stand), stand);
+        let fixed = PostureMode::Always(stand);
+        assert_eq!(fixed.posture(&seen(sit.pose(), &[]), sit), stand);
     }
 
     #[test]

@@ -140,6 +140,7 @@ impl Tracker {
         t.height.reset();
         t.height_m = self.track_cfg.default_height_m;
         t.height_sd_m = ADULT_STATURE_SD_M;
+        t.posture = Posture::Standing;
         set_stature(t, &self.cam, t.height_m);
         let Some((q, _)) = self.fresh_pose(i, &obs) else {
             return;
@@ -172,7 +173,8 @@ impl Tracker {
         t.feet.update(self.clock, obs, torso);
         refine_height(&self.cam, cfg, t, obs, [true; 2]);
         let placed = Some(anchor).filter(|_| cfg.localize_init);
-        let posture = self.fit_cfg.posture();
+        t.posture = self.fit_cfg.posture().posture(obs, t.posture);
+        let posture = t.posture;
         let q0 = init::initial_pose(&self.cam, &t.skel, obs, placed, posture);
         let prob = Problem {
             skel: &t.skel,
@@ -187,7 +189,7 @@ impl Tracker {
             // frame on.
             w: Weights {
                 w_prior: 0.0,
-                ..weights(&self.fit_cfg, size, self.dt)
+                ..weights(&self.fit_cfg, size, self.dt, posture)
             },
             floor: ground(&self.cam, &t.skel, [true; 2], obs),
         };

@@ -21,7 +21,9 @@ use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
 use crate::camera::Camera;
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
-use crate::fit::{self, Ground, Observation, Problem, Schedule, Solver, Weights, Workspace};
+use crate::fit::{
+    self, Ground, Observation, Posture, Problem, Schedule, Solver, Weights, Workspace,
+};
 use crate::formats::DetPerson;
 use glam::{DMat2, DVec2, DVec3};
 
@@ -156,6 +158,8 @@ pub struct Track {
     /// Matches in a row whose seen nose lies on the other side of the
     /// ears than the track's (`face_mirrored`).
     mirror_run: u32,
+    /// The posture its fit holds it to (`fit.posture`).
+    posture: Posture,
 }
 
 /// Counters of the run.
@@ -252,6 +256,7 @@ impl Tracker {
             hidden: false,
             swap_run: 0,
             mirror_run: 0,
+            posture: Posture::Standing,
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -516,10 +521,13 @@ impl Tracker {
 
     /// Fits track `i` to its matched observation and refines its height.
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
+        let t = &mut self.tracks[i];
+        t.posture = self.fit_cfg.posture().posture(obs, t.posture);
         let mut w = weights(
             &self.fit_cfg,
-            self.tracks[i].pred_size * obs.raw_scale(),
+            t.pred_size * obs.raw_scale(),
             self.dt,
+            t.posture,
         );
         if init::seen(obs) < PRIOR_MIN_KEYPOINTS {
             w.w_prior = 0.0;
@@ -589,8 +597,8 @@ impl Tracker {
 }
 
 /// The fit's weights for a person of `size_px` raw pixels, `dt` seconds
-/// after the previous frame.
-fn weights(f: &FitConfig, size_px: f64, dt: f64) -> Weights {
+/// after the previous frame, held to `posture`.
+fn weights(f: &FitConfig, size_px: f64, dt: f64, posture: Posture) -> Weights {
     Weights {
         sigma_px: (f.sigma * size_px).max(f.sigma_min_px),
         w_limits: f.w_limits,
@@ -599,7 +607,7 @@ fn weights(f: &FitConfig, size_px: f64, dt: f64) -> Weights {
         w_pose: f.w_pose,
         w_floor: f.w_floor,
         w_prior: f.w_prior,
-        posture: f.posture(),
+        posture,
     }
 }
 

@@ -2,8 +2,8 @@
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
 //! gate, a person hidden behind another, a drifted track found again, the
 //! velocity's decay behind someone, a squatter's hidden feet, seated
-//! occupants' unseen legs, a track facing about and one in the depth
-//! mirror of its person.
+//! occupants' unseen legs, a sitter's seen ones, a track facing about and
+//! one in the depth mirror of its person.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -61,7 +61,7 @@ fn accel_depth_lets_the_image_pull_a_wrong_depth_back() {
             use_accel: true,
             w: Weights {
                 w_prior: 0.0,
-                ..weights(&f, torso_px, REF_DT)
+                ..weights(&f, torso_px, REF_DT, Posture::Standing)
             },
             floor: None,
         };
@@ -337,6 +337,36 @@ fn seated_occupants_unseen_legs_are_posed_on_the_seat() {
     assert!(
         sit.count_accuracy >= stand.count_accuracy - 0.005,
         "{sit}\n{stand}"
+    );
+}
+
+/// A sitter seen whole, standing prior: the thighs, towards the camera,
+/// were fitted at most 39 degrees forward of the trunk (true about 86):
+/// past the robust kernel's width the prior outweighs the knees' and
+/// ankles' keypoints. `auto` holds a person seated while both knees lie
+/// about level with the hips in the image. Moves seed 1, standing ->
+/// auto: the sitter 171.5 -> 116.2 mm, root 7.96 -> 4.39 % of depth; the
+/// squatter 252.0 -> 220.4 mm; the kicker and the turner unchanged.
+#[test]
+fn a_sitter_seen_whole_is_held_seated_by_their_legs() {
+    let moves = Scenario::Moves(crate::sim::Part::Tune);
+    let (auto, _) = run(moves, 1, "");
+    let (stand, _) = run(moves, 1, "[fit]\nposture = \"standing\"\n");
+    let motion = |r: &crate::sim::Report, m: &str| {
+        let s = r.per_motion.iter().find(|s| s.motion == m);
+        s.map(|s| (s.mpjpe_mm, s.root_err_pct)).unwrap()
+    };
+    let (sit, sit0) = (motion(&auto, "sit"), motion(&stand, "sit"));
+    assert!(sit.0 < 0.8 * sit0.0 && sit.1 < sit0.1, "{auto}\n{stand}");
+    let (squat, squat0) = (motion(&auto, "crouch"), motion(&stand, "crouch"));
+    assert!(squat.0 < squat0.0, "{auto}\n{stand}");
+    for m in ["kick", "turn"] {
+        let (a, b) = (motion(&auto, m), motion(&stand, m));
+        assert!((a.0 - b.0).abs() < 1.0, "{m}: {auto}\n{stand}");
+    }
+    assert!(
+        auto.count_accuracy >= stand.count_accuracy,
+        "{auto}\n{stand}"
     );
 }
 
