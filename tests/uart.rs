@@ -132,6 +132,10 @@ fn records(p: &Path) -> Vec<Value> {
         .collect()
 }
 
+/// The `[tracking]` of a one-person clip: the worst-case frame the baud
+/// must carry is one person's.
+const ONE_PERSON: &str = "[tracking]\nmax_persons = 1\n";
+
 fn config(clip: &Path, extra: &str, poses: &Path, uart: &str) -> String {
     format!(
         "[camera]\nwidth = 176\nheight = 144\nhfov_deg = 55.0\n{extra}\
@@ -229,16 +233,23 @@ fn binary_frames_equal_the_jsonl_poses() {
     let out = d.join("decoded.jsonl");
     let dec = Decoder::start(&d, 921_600, "binary", &out);
     let poses = d.join("poses.jsonl");
+    // The clip runs as fast as the pipeline goes (pace = "fast"): 30-100
+    // frames/s on this machine, by its load. At the binary mode's default
+    // 30 Hz the rate limit dropped frames by that speed (18 of 30 once);
+    // this test is about what the wire carries (the limit's own test is
+    // a_low_baud_rate_limits_and_what_arrives_is_intact), so one person at
+    // most and a rate no run reaches.
     let uart = format!(
-        "port = \"{}\"\nbaud = 921600\nmode = \"binary\"\n",
+        "port = \"{}\"\nbaud = 921600\nmode = \"binary\"\nmax_hz = 500\n",
         d.join("mocapd-tty").display()
     );
-    let log = run(&config(&clip, "", &poses, &uart), &d);
+    let log = run(&config(&clip, ONE_PERSON, &poses, &uart), &d);
     let decoded = dec.finish(&out);
     let poses = jsonl(&poses);
     assert_eq!(poses.len(), 30);
     let (written, limited, undelivered) = uart_counts(&log);
     assert_eq!(written + limited + undelivered, 30, "{log}");
+    assert_eq!(limited, 0, "{log}");
     assert_clean_sequence(&decoded);
     let n = assert_poses_match(&decoded, &poses);
     assert_eq!(n as u64, written, "every frame sent arrived");
@@ -275,15 +286,18 @@ fn ndjson_lines_equal_the_jsonl_lines() {
     let out = d.join("decoded.jsonl");
     let dec = Decoder::start(&d, 4_000_000, "ndjson", &out);
     let poses = d.join("poses.jsonl");
+    // As in binary_frames_equal_the_jsonl_poses: a rate no run reaches
+    // (at 50 Hz, 9 of 20 were once limited at 99 frames/s).
     let uart = format!(
-        "port = \"{}\"\nbaud = 4000000\nmode = \"ndjson\"\nmax_hz = 50\n",
+        "port = \"{}\"\nbaud = 4000000\nmode = \"ndjson\"\nmax_hz = 400\n",
         d.join("mocapd-tty").display()
     );
-    let log = run(&config(&clip, "", &poses, &uart), &d);
+    let log = run(&config(&clip, ONE_PERSON, &poses, &uart), &d);
     let decoded = dec.finish(&out);
     let poses = jsonl(&poses);
     let (written, limited, undelivered) = uart_counts(&log);
     assert_eq!(written + limited + undelivered, 20, "{log}");
+    assert_eq!(limited, 0, "{log}");
     assert!(written >= 15, "{log}");
     assert_eq!(decoded.len() as u64, written, "{decoded:?}");
     for r in &decoded {
@@ -307,7 +321,7 @@ fn a_low_baud_rate_limits_and_what_arrives_is_intact() {
         "port = \"{}\"\nbaud = 9600\nmax_hz = 2\n",
         d.join("mocapd-tty").display()
     );
-    let extra = "[tracking]\nmax_persons = 1\n";
+    let extra = ONE_PERSON;
     let log = run(&config(&clip, extra, &poses, &uart), &d);
     let decoded = dec.finish(&out);
     let (written, limited, undelivered) = uart_counts(&log);
