@@ -173,7 +173,7 @@ impl Tracker {
         t.feet.update(self.clock, obs, torso);
         refine_height(&self.cam, cfg, t, obs, [true; 2]);
         let placed = Some(anchor).filter(|_| cfg.localize_init);
-        t.posture = self.fit_cfg.posture().posture(obs, t.posture);
+        t.posture = self.posture.posture(obs, t.posture);
         let posture = t.posture;
         let q0 = init::initial_pose(&self.cam, &t.skel, obs, placed, posture);
         let prob = Problem {

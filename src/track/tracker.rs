@@ -22,7 +22,7 @@ use crate::camera::Camera;
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
 use crate::fit::{
-    self, Ground, Observation, Posture, Problem, Schedule, Solver, Weights, Workspace,
+    self, Ground, Observation, Posture, PostureMode, Problem, Schedule, Solver, Weights, Workspace,
 };
 use crate::formats::DetPerson;
 use glam::{DMat2, DVec2, DVec3};
@@ -197,6 +197,8 @@ pub struct Tracker {
     track_cfg: TrackingConfig,
     fit_cfg: FitConfig,
     solver: Solver,
+    /// `fit.posture`, read once.
+    posture: PostureMode,
     life: LifecycleParams,
     ids: IdAllocator,
     tracks: Vec<Track>,
@@ -264,6 +266,7 @@ impl Tracker {
             } else {
                 Solver::GaussNewton
             },
+            posture: cfg.fit.posture(),
             life: LifecycleParams::from(t),
             ids: IdAllocator::new(),
             // Built one by one: a clone would drop the buffers' capacity.
@@ -522,7 +525,7 @@ impl Tracker {
     /// Fits track `i` to its matched observation and refines its height.
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
         let t = &mut self.tracks[i];
-        t.posture = self.fit_cfg.posture().posture(obs, t.posture);
+        t.posture = self.posture.posture(obs, t.posture);
         let mut w = weights(
             &self.fit_cfg,
             t.pred_size * obs.raw_scale(),
