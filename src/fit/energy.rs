@@ -6,7 +6,7 @@
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration;
 //!        the root's depth's times `fit.accel_depth`)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior: the
-//!        neutral of `fit.posture`, `posture::Posture`)
+//!        neutral of `fit.posture`, `posture::Posture`, p_d its firmness there)
 //!      + w_P (p_H * (hip_flex_L + hip_flex_R - 2 neutral_hip))^2        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
 //!        the lower of the feet that may touch, none in a run's flight;
@@ -289,7 +289,7 @@ impl Problem<'_> {
         } else {
             (0.0, 0.0)
         };
-        let p = pose_scale(d);
+        let p = pose_scale(d) * w.posture.firmness(d);
         let pose = (w.w_pose * p * p, q[d] - w.posture.neutral(d));
         [limit, accel, pose]
     }
