@@ -6,7 +6,7 @@
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration;
 //!        the root's depth's times `fit.accel_depth`)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior: the
-//!        neutral of `fit.posture`, `posture::Posture`, p_d its firmness there)
+//!        neutral of `fit.posture`, `posture::Posture`)
 //!      + w_P (p_H * (hip_flex_L + hip_flex_R - 2 neutral_hip))^2        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
 //!        the lower of the feet that may touch, none in a run's flight;
@@ -145,12 +145,34 @@ pub struct Weights {
     pub posture: Posture,
 }
 
+/// The pose prior's stiffness of the trunk's forward lean: the pelvis's
+/// pitch (TRUNK_PITCH_PRIOR) and the spine's flexion (SPINE_FLEX_PRIOR).
+/// They were 3 and 2, as the pelvis's roll and the spine's side bend and
+/// twist still are, set when our people only walked; real people lean
+/// forward to bend, lift, strike, squat or sit, and facing the camera a
+/// lean shows only as a shorter 2D torso, which a trunk held upright
+/// explains by distance: the moves' squatter (true 6.2 m) was fitted at
+/// 7.5-7.8 m while down, the kiosk's dancer drifted behind the striker
+/// and was born again. Measured on the tuning part (24 seeds, `cargo
+/// bench --bench accuracy -- tune`) at 1, 0.75, 0.5, 0.35 and 0.25 of
+/// those values: nearly every class gained down to 0.5 (bend 262 -> 204
+/// mm, sitter 161 -> 140, kiosk 190 -> 171, its duplicates 49 -> 26);
+/// below it the kiosk's duplicates fell further (8 at 0.35) while the
+/// runners, turners, walkers and the street's duplicates lost. 0.5, the
+/// least change that took most of the gain. (Halved for seated people
+/// alone first: the drivers 95.1 -> 92.5 mm; at a quarter 97.5, at 0
+/// 146, the car's occupants lost.)
+const TRUNK_PITCH_PRIOR: f64 = 1.5;
+const SPINE_FLEX_PRIOR: f64 = 1.0;
+
 /// Relative stiffness of the pose prior per DOF: the trunk stays upright
 /// (pelvis lean, spine, neck) more firmly than the limbs move freely.
 fn pose_scale(d: usize) -> f64 {
     use dof::*;
     match d {
-        PITCH | ROLL => 3.0,
+        PITCH => TRUNK_PITCH_PRIOR,
+        ROLL => 3.0,
+        SPINE => SPINE_FLEX_PRIOR,
         _ if (SPINE..SPINE + 3).contains(&d) => 2.0,
         _ if (NECK..NECK + 3).contains(&d) => 1.0,
         // Twists of the limbs are hardly visible in 2D: hold them firmly.
@@ -289,7 +311,7 @@ impl Problem<'_> {
         } else {
             (0.0, 0.0)
         };
-        let p = pose_scale(d) * w.posture.firmness(d);
+        let p = pose_scale(d);
         let pose = (w.w_pose * p * p, q[d] - w.posture.neutral(d));
         [limit, accel, pose]
     }

@@ -46,19 +46,6 @@ const SEATED_HIP: f64 = -1.36;
 /// Seated: knees flexed 62 degrees (118 between the thigh and shank).
 const SEATED_KNEE: f64 = 1.08;
 
-/// Seated: the share of the standing stiffness with which the prior holds
-/// the trunk's lean (the pelvis's pitch and the spine's flexion) upright.
-/// On a seat or in a squat the trunk leans more, and more variously, than
-/// standing: a car seat reclines it 10-25 degrees, a desk or a squat
-/// brings it 30-45 degrees forward. Held as firmly as standing, a squatter
-/// facing the camera, whose trunk's lean shows only as a shorter torso in
-/// the image, was fitted upright and 1.4-1.7 m too far (moves seed 1, true
-/// 6.2 m; at half, 1.0-1.1 m, so it is not the whole story). Measured on the bench's tuning part at 1 (as standing), 0.5,
-/// 0.25 and 0: 0.25 was better for the squatter and the passengers'
-/// roots, 0.5 for the drivers and the passengers' MPJPE, 0 lost the car's
-/// occupants (drivers 95 -> 146 mm).
-const SEATED_TRUNK_FIRMNESS: f64 = 0.5;
-
 /// Which posture the pose prior holds a person to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Posture {
@@ -66,9 +53,8 @@ pub enum Posture {
     #[default]
     Standing,
     /// On a seat: thighs forward, knees bent, arms forward, elbows bent;
-    /// the trunk upright as standing (a seat back's recline of 10-25
-    /// degrees is not the prior's to guess) but held half as firmly
-    /// (SEATED_TRUNK_FIRMNESS).
+    /// the trunk as standing (a seat back's recline of 10-25 degrees is
+    /// not the prior's to guess).
     Seated,
 }
 
@@ -167,15 +153,6 @@ impl Posture {
         }
     }
 
-    /// How firmly the prior holds DOF `d` at its neutral angle, as a share
-    /// of the standing stiffness (`energy`'s per-DOF scale).
-    pub fn firmness(self, d: usize) -> f64 {
-        match (self, d) {
-            (Posture::Seated, dof::PITCH | dof::SPINE) => SEATED_TRUNK_FIRMNESS,
-            _ => 1.0,
-        }
-    }
-
     /// The whole neutral posture (`neutral` per DOF), root at the origin.
     pub fn pose(self) -> [f64; NUM_DOFS] {
         std::array::from_fn(|d| self.neutral(d))
@@ -252,18 +229,19 @@ mod tests {
         assert_eq!(fixed.posture(&seen(sit.pose(), &[]), sit), stand);
     }
 
-    /// Frames of tracking a still squatter facing the camera 5 m away, their
-    /// trunk 0.75 rad forward (seen only as a shorter torso), feet and
-    /// wrists unseen, from an upright start at the true depth, each frame
-    /// fitted from the last at `posture`: the fitted trunk lean and depth.
-    fn track_a_squatter(posture: Posture) -> (f64, f64) {
+    /// Frames of tracking a still person facing the camera 5 m away in
+    /// `truth` (root depth set here), their trunk leaning forward by
+    /// `lean` rad (pelvis and spine; seen only as a shorter torso), feet
+    /// and wrists unseen, from an upright start at the true depth, each
+    /// frame fitted from the last at `posture`: the fitted lean and depth.
+    fn track_a_lean(posture: Posture, mut truth: [f64; NUM_DOFS], lean: f64) -> (f64, f64) {
         use crate::camera::Camera;
         use crate::config::FitConfig;
         use crate::fit::{fit, Problem, Schedule, Solver, Weights, Workspace};
         let skel = Skeleton::new(BodyDims::from_stature(1.7));
         let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
-        let mut truth = Posture::Seated.pose();
-        (truth[dof::PITCH], truth[dof::SPINE], truth[dof::TZ]) = (0.5, 0.25, 5.0);
+        (truth[dof::PITCH], truth[dof::SPINE]) = (0.6 * lean, 0.4 * lean);
+        truth[dof::TZ] = 5.0;
         let mut obs = Observation::perfect(&skel, &cam, &truth, 0.8);
         let hidden = [
             coco::LEFT_ANKLE,
@@ -307,14 +285,22 @@ mod tests {
     }
 
     #[test]
-    fn a_seated_trunk_may_lean_so_a_squatter_stays_at_their_depth() {
-        // Held half as firmly, the trunk leans (0.65 of 0.75 rad) and the
-        // depth holds (5.09 m); as firmly as standing, 0.15 rad and 5.25 m.
-        let (lean, z) = track_a_squatter(Posture::Seated);
-        assert!(lean > 0.5 && (z - 5.0).abs() < 0.15, "lean {lean} z {z}");
-        // Standing, the short torso is explained by distance (6.5 m).
-        let (lean, z) = track_a_squatter(Posture::Standing);
-        assert!(lean < 0.3 && z > 5.5, "standing: lean {lean} z {z}");
+    fn a_trunk_leaning_towards_the_camera_keeps_its_depth() {
+        // A squatter (the seated legs) and a bow (straight legs), each
+        // 0.75 rad forward: 0.65 and 0.55 rad fitted, at 5.10 and 5.51 m.
+        // With the trunk's prior as firm as before (energy's
+        // TRUNK_PITCH_PRIOR 3, SPINE_FLEX_PRIOR 2) the trunks stayed
+        // upright (0.16, 0.13 rad) and the people went to 5.28 and 6.05 m.
+        let (lean, z) = track_a_lean(Posture::Seated, Posture::Seated.pose(), 0.75);
+        assert!(
+            lean > 0.5 && (z - 5.0).abs() < 0.15,
+            "squat: lean {lean} z {z}"
+        );
+        let (lean, z) = track_a_lean(Posture::Standing, Posture::Standing.pose(), 0.75);
+        assert!(
+            lean > 0.4 && (5.0..5.75).contains(&z),
+            "bow: lean {lean} z {z}"
+        );
     }
 
     #[test]
