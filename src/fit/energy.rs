@@ -113,6 +113,29 @@ impl Observation {
         obs
     }
 
+    /// Mean of the seen keypoints among `ks` (ideal pixels), if any is seen.
+    pub fn mean_seen(&self, ks: &[usize]) -> Option<DVec2> {
+        let (mut s, mut n) = (DVec2::ZERO, 0.0);
+        for &k in ks.iter().filter(|&&k| self.conf[k] > 0.0) {
+            s += self.uv[k];
+            n += 1.0;
+        }
+        (n > 0.0).then(|| s / n)
+    }
+
+    /// The torso's ends: the mid-shoulder and the mid-hip (ideal pixels, the
+    /// seen one of a pair alone), if a shoulder and a hip are seen.
+    pub fn torso_ends(&self) -> Option<(DVec2, DVec2)> {
+        let sh = self.mean_seen(&[coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER])?;
+        let hip = self.mean_seen(&[coco::LEFT_HIP, coco::RIGHT_HIP])?;
+        Some((sh, hip))
+    }
+
+    /// The 2D torso length (`torso_ends`' distance, ideal pixels).
+    pub fn torso_2d(&self) -> Option<f64> {
+        self.torso_ends().map(|(sh, hip)| sh.distance(hip))
+    }
+
     /// Mean linear scale of raw over ideal pixels at the seen keypoints (1
     /// without distortion): turns an ideal-pixel size into raw pixels.
     pub fn raw_scale(&self) -> f64 {

@@ -122,9 +122,7 @@ impl Posture {
             return None;
         }
         let uv = &obs.uv;
-        let shoulders = (uv[LEFT_SHOULDER] + uv[RIGHT_SHOULDER]) * 0.5;
-        let hips = (uv[LEFT_HIP] + uv[RIGHT_HIP]) * 0.5;
-        let torso = shoulders.distance(hips).max(1.0);
+        let torso = obs.torso_2d()?.max(1.0);
         let seat = [(LEFT_HIP, LEFT_KNEE), (RIGHT_HIP, RIGHT_KNEE)]
             .iter()
             .map(|&(h, k)| (uv[k].y - uv[h].y) / torso)

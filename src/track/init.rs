@@ -12,31 +12,6 @@ use crate::fit::Observation;
 use crate::fit::Posture;
 use glam::{DVec2, DVec3};
 
-/// Mean of the observed keypoints among `ks`, if any is seen.
-pub fn mean_seen(obs: &Observation, ks: &[usize]) -> Option<DVec2> {
-    let (mut s, mut n) = (DVec2::ZERO, 0.0);
-    for &k in ks {
-        if obs.conf[k] > 0.0 {
-            s += obs.uv[k];
-            n += 1.0;
-        }
-    }
-    (n > 0.0).then(|| s / n)
-}
-
-/// The torso's ends in the image: the mid-shoulder and the mid-hip (ideal
-/// pixels), if both are seen.
-fn torso_ends(obs: &Observation) -> Option<(DVec2, DVec2)> {
-    let sh = mean_seen(obs, &[coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER])?;
-    let hip = mean_seen(obs, &[coco::LEFT_HIP, coco::RIGHT_HIP])?;
-    Some((sh, hip))
-}
-
-/// 2D torso length (mid-shoulder to mid-hip, ideal pixels), if both ends are seen.
-pub fn torso_2d(obs: &Observation) -> Option<f64> {
-    torso_ends(obs).map(|(sh, hip)| sh.distance(hip))
-}
-
 /// Both shoulders seen.
 fn shoulders_seen(obs: &Observation) -> bool {
     obs.conf[coco::LEFT_SHOULDER] > 0.0 && obs.conf[coco::RIGHT_SHOULDER] > 0.0
@@ -45,7 +20,7 @@ fn shoulders_seen(obs: &Observation) -> bool {
 /// A 2D size of the person for the kernel width: the torso length, else
 /// the shoulder width (upper body only), in ideal pixels.
 pub fn person_size_2d(obs: &Observation) -> f64 {
-    torso_2d(obs)
+    obs.torso_2d()
         .or_else(|| {
             shoulders_seen(obs)
                 .then(|| obs.uv[coco::LEFT_SHOULDER].distance(obs.uv[coco::RIGHT_SHOULDER]))
@@ -98,7 +73,7 @@ pub fn head_depth(cam: &Camera, skel: &Skeleton, obs: &Observation) -> Option<(f
             f * model / obs.uv[a].distance(obs.uv[b]).max(1.0)
         })
         .reduce(f64::min)?;
-    Some((z, mean_seen(obs, &FACE)?))
+    Some((z, obs.mean_seen(&FACE)?))
 }
 
 /// A head that can be sized ([`head_depth`]) and a shoulder: enough to
@@ -122,7 +97,7 @@ pub enum Anchor {
 /// The anchor a detection offers, best first; None when it cannot place
 /// a person (and so starts no track).
 pub fn anchor(obs: &Observation) -> Option<Anchor> {
-    if let Some((sh, hip)) = torso_ends(obs) {
+    if let Some((sh, hip)) = obs.torso_ends() {
         let length = sh.distance(hip);
         if length > 1.0 {
             return Some(Anchor::Torso { hip, length });
@@ -182,7 +157,7 @@ fn face_of(obs: &Observation) -> Option<(DVec2, f64)> {
     let size = (face_pairs(obs))
         .map(|(a, b)| obs.uv[a].distance(obs.uv[b]))
         .fold(0.0, f64::max);
-    Some((mean_seen(obs, &FACE)?, size.max(5.0)))
+    Some((obs.mean_seen(&FACE)?, size.max(5.0)))
 }
 
 /// Whether two observations show faces apart by more than DISTINCT_FACES
@@ -215,7 +190,7 @@ pub fn height_sample(
         .filter(|&(k, may)| may && obs.conf[k] > 0.0)
         .map(|(k, _)| k)
         .max_by(|&a, &b| obs.uv[a].y.total_cmp(&obs.uv[b].y))?;
-    let eyes = mean_seen(obs, &[coco::LEFT_EYE, coco::RIGHT_EYE])?;
+    let eyes = obs.mean_seen(&[coco::LEFT_EYE, coco::RIGHT_EYE])?;
     let foot = floor.intersect(cam.ray(obs.uv[ankle]), ankle_height)?;
     let d = cam.ray(eyes);
     // Closest point between the eye ray t*d and the line foot + s*up.
@@ -461,7 +436,7 @@ mod tests {
         for k in coco::LEFT_HIP..=coco::RIGHT_ANKLE {
             obs.conf[k] = 0.0;
         }
-        assert!(torso_2d(&obs).is_none() && anchor(&obs) == Some(Anchor::Shoulders));
+        assert!(obs.torso_2d().is_none() && anchor(&obs) == Some(Anchor::Shoulders));
         let q0 = initial_pose(&cam, &skel, &obs, anchor(&obs), Posture::Standing);
         let err = (q0[dof::TZ] - q[dof::TZ]).abs() / q[dof::TZ];
         assert!(err < 0.05, "depth {} vs {}", q0[dof::TZ], q[dof::TZ]);
