@@ -175,8 +175,7 @@ pub struct Weights {
 /// forward to bend, lift, strike, squat or sit, and facing the camera a
 /// lean shows only as a shorter 2D torso, which a trunk held upright
 /// explains by distance: the moves' squatter (true 6.2 m) was fitted at
-/// 7.5-7.8 m while down, the kiosk's dancer drifted behind the striker
-/// and was born again. Measured on the tuning part (24 seeds, `cargo
+/// 7.5-7.8 m while down. Measured on the tuning part (24 seeds, `cargo
 /// bench --bench accuracy -- tune`) at 1, 0.75, 0.5, 0.35 and 0.25 of
 /// those values: nearly every class gained down to 0.5 (bend 262 -> 204
 /// mm, sitter 161 -> 140, kiosk 190 -> 171, its duplicates 49 -> 26);
