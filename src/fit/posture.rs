@@ -228,16 +228,17 @@ mod tests {
     }
 
     /// Frames of tracking a still person facing the camera 5 m away in
-    /// `truth` (root depth set here), their trunk leaning forward by
-    /// `lean` rad (pelvis and spine; seen only as a shorter torso), feet
-    /// and wrists unseen, from an upright start at the true depth, each
-    /// frame fitted from the last at `posture`: the fitted lean and depth.
-    fn track_a_lean(posture: Posture, mut truth: [f64; NUM_DOFS], lean: f64) -> (f64, f64) {
+    /// `posture`'s neutral, their trunk leaning forward by `lean` rad
+    /// (pelvis and spine; seen only as a shorter torso), feet and wrists
+    /// unseen, from an upright start at the true depth, each frame fitted
+    /// from the last at `posture`: the fitted lean and depth.
+    fn track_a_lean(posture: Posture, lean: f64) -> (f64, f64) {
         use crate::camera::Camera;
         use crate::config::FitConfig;
         use crate::fit::{fit, Problem, Schedule, Solver, Weights, Workspace};
         let skel = Skeleton::new(BodyDims::from_stature(1.7));
         let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let mut truth = posture.pose();
         (truth[dof::PITCH], truth[dof::SPINE]) = (0.6 * lean, 0.4 * lean);
         truth[dof::TZ] = 5.0;
         let mut obs = Observation::perfect(&skel, &cam, &truth, 0.8);
@@ -289,12 +290,12 @@ mod tests {
         // With the trunk's prior as firm as before (energy's
         // TRUNK_PITCH_PRIOR 3, SPINE_FLEX_PRIOR 2) the trunks stayed
         // upright (0.16, 0.13 rad) and the people went to 5.28 and 6.05 m.
-        let (lean, z) = track_a_lean(Posture::Seated, Posture::Seated.pose(), 0.75);
+        let (lean, z) = track_a_lean(Posture::Seated, 0.75);
         assert!(
             lean > 0.5 && (z - 5.0).abs() < 0.15,
             "squat: lean {lean} z {z}"
         );
-        let (lean, z) = track_a_lean(Posture::Standing, Posture::Standing.pose(), 0.75);
+        let (lean, z) = track_a_lean(Posture::Standing, 0.75);
         assert!(
             lean > 0.4 && (5.0..5.75).contains(&z),
             "bow: lean {lean} z {z}"
