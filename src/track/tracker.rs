@@ -57,6 +57,21 @@ const SECOND_CHANCE_GATES: f64 = 2.5;
 /// walker's or a runner's path behind someone is not its prediction's (they
 /// turn, stop, come out elsewhere), and a kept track would double them.
 const HIDDEN_MAX_SPEED: f64 = 1.5;
+/// Time constant (s) of the root's mean velocity, which a hidden track
+/// coasts at across the line of sight (`coast`). The smoothed velocity
+/// answers within a few frames, and a person half behind someone nearer is
+/// fitted from the few keypoints left to see: in kiosk seeds 16 and 19 the
+/// dancer's last fits before they were hidden took the track from 0.3-0.5
+/// to 1.1 m/s while they danced in place; coasting at that, the hidden
+/// track left them within 0.3-1.2 s (16: it died, the dancer uncounted
+/// for 2.6 s, count 0.775; 19: the dancer born again beside it, 19
+/// duplicate person-frames). Along the line of sight a hidden person's
+/// depth is not seen at all (the mean keeps a drift in depth: seed 14's
+/// dancer, fitted half seen, ran from 5.5 to 8.9 m). Measured on the
+/// tuning part's 24 seeds: 0.93, 0.967 and 0.98 a frame (kiosk 1, 0 and 0
+/// duplicates, 26 before), the mean alone (55) and the smoothed velocity
+/// without its depth (20).
+const HIDDEN_VELOCITY_S: f64 = 1.0;
 /// Fastest a root is predicted to move towards or away from the camera,
 /// m/s (a jog; people cross the view faster than they close on a camera).
 /// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
@@ -128,6 +143,8 @@ pub struct Track {
     /// Parameters now, and their smoothed velocity per second.
     pub q: [f64; NUM_DOFS],
     vel: [f64; NUM_DOFS],
+    /// The root's velocity averaged over about HIDDEN_VELOCITY_S, m/s.
+    vel_mean: DVec3,
     /// Stream time of the detection that started the track, seconds.
     pub t_first_seen: f64,
     /// This frame's detection confidence of each COCO-17 keypoint (0: not
@@ -240,6 +257,7 @@ impl Tracker {
             skel: skel.clone(),
             q: [0.0; NUM_DOFS],
             vel: [0.0; NUM_DOFS],
+            vel_mean: DVec3::ZERO,
             t_first_seen: 0.0,
             conf: [0.0; NUM_KEYPOINTS],
             fitted: 0,
@@ -582,6 +600,9 @@ impl Tracker {
     /// left the image.
     fn coast(&mut self, i: usize, hidden: bool) -> Option<Event> {
         let t = &mut self.tracks[i];
+        if hidden {
+            hide_velocity(t, self.dt);
+        }
         let mut q = t.q;
         q[dof::TX..=dof::TZ].copy_from_slice(&t.q_pred[dof::TX..=dof::TZ]);
         t.skel.forward(&q, &mut self.ws.pose);
@@ -688,6 +709,18 @@ fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2], obs: &Observation) ->
     })
 }
 
+/// A hidden track moves on at its mean velocity (HIDDEN_VELOCITY_S) without
+/// the part along its line of sight; so does its prediction `dt` on.
+fn hide_velocity(t: &mut Track, dt: f64) {
+    let root = DVec3::from_slice(&t.q[dof::TX..=dof::TZ]);
+    let ray = root.normalize_or_zero();
+    t.vel_mean -= ray * t.vel_mean.dot(ray);
+    for (a, v) in t.vel_mean.to_array().into_iter().enumerate() {
+        t.vel[dof::TX + a] = v;
+        t.q_pred[dof::TX + a] = root[a] + v * dt;
+    }
+}
+
 /// Stores a fitted pose, `dt` seconds after the previous one, and updates
 /// the smoothed velocity (its time constant is the same at any frame rate).
 fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64) {
@@ -700,6 +733,13 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64)
         };
     }
     cap_radial_speed(&mut t.vel, &q);
+    let root = |q: &[f64; NUM_DOFS]| DVec3::from_slice(&q[dof::TX..=dof::TZ]);
+    t.vel_mean = if t.fitted == 0 {
+        DVec3::ZERO
+    } else {
+        let keep = (-dt / HIDDEN_VELOCITY_S).exp();
+        keep * t.vel_mean + (1.0 - keep) * (root(&q) - root(&t.q)) / dt
+    };
     t.q = q;
     t.fitted += 1;
     for k in 0..NUM_KEYPOINTS {

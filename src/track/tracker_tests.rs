@@ -1,9 +1,9 @@
 //! The tracker's tests: the radial speed cap, the depth's share of the
 //! acceleration weight, a birth's raised arm, the learned prior's keypoint
-//! gate, a person hidden behind another, a drifted track found again, the
-//! velocity's decay behind someone, a squatter's hidden feet, seated
-//! occupants' unseen legs, a sitter's seen ones, a track facing about and
-//! one in the depth mirror of its person.
+//! gate, a person hidden behind another and the velocity they coast at, a
+//! drifted track found again, the velocity's decay behind someone, a
+//! squatter's hidden feet, seated occupants' unseen legs, a sitter's seen
+//! ones, a track facing about and one in the depth mirror of its person.
 
 use super::*;
 use crate::sim::{generate, Scenario};
@@ -196,6 +196,47 @@ fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
         "{stats:?} {kept}"
     );
     assert!(kept.precision > 0.99, "no duplicate: {kept}");
+}
+
+/// A hidden track coasts at its root's mean velocity (HIDDEN_VELOCITY_S),
+/// not at the last fits' smoothed one, and never along its line of sight.
+#[test]
+fn a_hidden_track_coasts_at_its_mean_velocity_across_the_line_of_sight() {
+    let scene = generate(Scenario::Walk, 1, 0.0);
+    let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+    let mut t = Tracker::new(&cfg).tracks[0].clone();
+    t.q[dof::TX..=dof::TZ].copy_from_slice(&[3.0, 0.0, 4.0]);
+    t.vel[dof::TX..=dof::TZ].copy_from_slice(&[-1.1, 0.0, 0.0]);
+    t.vel_mean = DVec3::new(0.3, 0.1, 0.4);
+    hide_velocity(&mut t, 0.1);
+    // The ray is (0.6, 0, 0.8): the mean's 0.5 m/s along it is dropped.
+    let across = DVec3::new(0.0, 0.1, 0.0);
+    assert!((t.vel_mean - across).length() < 1e-12, "{}", t.vel_mean);
+    assert!((DVec3::from_slice(&t.vel[dof::TX..=dof::TZ]) - across).length() < 1e-12);
+    let pred = DVec3::from_slice(&t.q_pred[dof::TX..=dof::TZ]);
+    assert!(
+        (pred - DVec3::new(3.0, 0.01, 4.0)).length() < 1e-12,
+        "{pred}"
+    );
+}
+
+/// Kiosk seeds 16 and 19 (tuning part): the dancer behind the striker,
+/// fitted from a few keypoints just before being hidden, had their
+/// track's velocity raised to 1.1 m/s while dancing in place; coasting at
+/// it, the hidden track left them (seed 16: it died and the dancer went
+/// uncounted for 2.6 s, count 0.775, one switch; seed 19: the dancer was
+/// born again beside it, 19 duplicate person-frames and 2 switches).
+/// Coasting at the mean velocity across the line of sight, one track
+/// keeps them.
+#[test]
+fn a_dancer_hidden_after_a_few_half_seen_fits_is_kept_where_they_dance() {
+    for seed in [16, 19] {
+        let (r, stats) = kiosk(seed, "");
+        assert!(stats.hidden > 10, "seed {seed}: {stats:?}");
+        assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
+        assert!(r.id_switches <= 1, "seed {seed}: {r}");
+        assert!(r.count_accuracy >= 0.98, "seed {seed}: {r}");
+    }
 }
 
 /// A walker tracked for a second whose track is then put 1.9 times too
