@@ -596,8 +596,9 @@ impl Tracker {
     }
 
     /// No detection for track `i`: it moves on at its root's velocity (a
-    /// person walking out of view leaves it), limbs held; it ends once it
-    /// left the image.
+    /// person walking out of view leaves it), or `hidden` behind someone
+    /// nearer at its mean velocity across the line of sight
+    /// (`hide_velocity`), limbs held; it ends once it left the image.
     fn coast(&mut self, i: usize, hidden: bool) -> Option<Event> {
         let t = &mut self.tracks[i];
         if hidden {
