@@ -459,7 +459,7 @@ impl Tracker {
         if !(me.active && me.life.is_confirmed()) || self.track_cfg.occlusion_s <= 0.0 {
             return false;
         }
-        let speed = DVec3::from_slice(&me.vel[dof::TX..=dof::TZ]).length();
+        let speed = root(&me.vel).length();
         predicted_box(me)
             .filter(|_| speed < HIDDEN_MAX_SPEED)
             .is_some_and(|pred| self.behind_someone(i, pred, 0.5))
@@ -710,15 +710,21 @@ fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2], obs: &Observation) ->
     })
 }
 
+/// The root's three translation parameters of `q` (or of their velocity),
+/// camera frame.
+fn root(q: &[f64; NUM_DOFS]) -> DVec3 {
+    DVec3::from_slice(&q[dof::TX..=dof::TZ])
+}
+
 /// A hidden track moves on at its mean velocity (HIDDEN_VELOCITY_S) without
 /// the part along its line of sight; so does its prediction `dt` on.
 fn hide_velocity(t: &mut Track, dt: f64) {
-    let root = DVec3::from_slice(&t.q[dof::TX..=dof::TZ]);
-    let ray = root.normalize_or_zero();
+    let at = root(&t.q);
+    let ray = at.normalize_or_zero();
     t.vel_mean -= ray * t.vel_mean.dot(ray);
     for (a, v) in t.vel_mean.to_array().into_iter().enumerate() {
         t.vel[dof::TX + a] = v;
-        t.q_pred[dof::TX + a] = root[a] + v * dt;
+        t.q_pred[dof::TX + a] = at[a] + v * dt;
     }
 }
 
@@ -734,7 +740,6 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64)
         };
     }
     cap_radial_speed(&mut t.vel, &q);
-    let root = |q: &[f64; NUM_DOFS]| DVec3::from_slice(&q[dof::TX..=dof::TZ]);
     t.vel_mean = if t.fitted == 0 {
         DVec3::ZERO
     } else {
@@ -756,8 +761,8 @@ fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64)
 /// coasting (a street walker's track at 1 m a frame, a half-seen person's
 /// at 0.25).
 fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
-    let v = DVec3::from_slice(&vel[dof::TX..=dof::TZ]);
-    let ray = DVec3::from_slice(&q[dof::TX..=dof::TZ]).normalize_or_zero();
+    let v = root(vel);
+    let ray = root(q).normalize_or_zero();
     let radial = v.dot(ray);
     let new = radial.clamp(-MAX_RADIAL_SPEED, MAX_RADIAL_SPEED);
     if new != radial {
