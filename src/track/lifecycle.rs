@@ -20,6 +20,9 @@
 //!   tracker tells) lives up to `occlusion_s` of misses instead (never less
 //!   than `death_s`); missed and no longer hidden, `death_s` applies again.
 //! * `force_delete` deletes at once (e.g. the track left the image).
+//! * A candidate whose confirming hit (`would_confirm`) the tracker finds
+//!   to be a hidden confirmed track's person may `take_over` that track:
+//!   confirmed under its id, the other deleted, and no event either way.
 //! * Deleted is terminal: further calls are no-ops returning no event.
 //!
 //! Ids are allocated at confirmation, not at birth, so candidates that die
@@ -231,6 +234,32 @@ impl Lifecycle {
         }
     }
 
+    /// Whether a hit scoring `score` would confirm this candidate (what
+    /// `on_hit` would do, without doing it).
+    pub fn would_confirm(&self, score: f64, p: &LifecycleParams) -> bool {
+        let Phase::Candidate { hits } = self.phase else {
+            return false;
+        };
+        score >= p.keep_score
+            && hits.saturating_add(1) >= p.birth_frames.max(1)
+            && self.peak.max(score) > p.birth_score
+    }
+
+    /// The hit that confirms this candidate (`would_confirm`) taken as the
+    /// person of confirmed track `from` found again: this one is confirmed
+    /// under `from`'s id and `from` is deleted silently, so no id is
+    /// allocated and no event emitted (the person never left). Nothing
+    /// happens unless this is a candidate and `from` is confirmed.
+    pub fn take_over(&mut self, from: &mut Lifecycle) {
+        let (Phase::Candidate { .. }, Some(id)) = (self.phase, from.id()) else {
+            return;
+        };
+        self.frames = self.frames.saturating_add(1);
+        self.phase = Phase::Confirmed { id, misses: 0 };
+        self.missed_s = 0.0;
+        from.phase = Phase::Deleted;
+    }
+
     /// This frame (`dt` seconds after the previous one) the track got no
     /// matched detection. Deletes a candidate silently; returns `Left` when a
     /// confirmed track has been missed for `death_s` (or `death_frames`).
@@ -365,6 +394,61 @@ mod tests {
         // Once confirmed, hits above keep_score keep it alive whatever alpha is.
         assert_eq!(lc.on_hit(0.35, DT, &p, &mut ids), None);
         assert!(lc.is_confirmed());
+    }
+
+    #[test]
+    fn would_confirm_says_what_on_hit_does() {
+        let p = LifecycleParams {
+            birth_score: 0.5,
+            ..params(3, 3)
+        };
+        let mut ids = IdAllocator::new();
+        for scores in [
+            [0.9, 0.9, 0.9],
+            [0.4, 0.4, 0.4],
+            [0.4, 0.4, 0.6],
+            [0.9, 0.9, 0.2],
+        ] {
+            let mut lc = Lifecycle::new_candidate();
+            for s in scores {
+                let would = lc.would_confirm(s, &p);
+                let ev = lc.on_hit(s, DT, &p, &mut ids);
+                assert_eq!(
+                    would,
+                    matches!(ev, Some(Event::Entered { .. })),
+                    "{scores:?}"
+                );
+            }
+        }
+        let (lc, _) = confirmed(&mut ids);
+        assert!(!lc.would_confirm(0.9, &p), "confirmed already");
+        assert!(!Lifecycle::new_candidate().would_confirm(f64::NAN, &params(1, 1)));
+    }
+
+    #[test]
+    fn a_candidate_taking_over_a_confirmed_track_keeps_its_id_silently() {
+        let p = params(2, 3);
+        let mut ids = IdAllocator::new();
+        let (mut hidden, id) = confirmed(&mut ids);
+        let mut cand = Lifecycle::new_candidate();
+        assert_eq!(cand.on_hit(0.9, DT, &p, &mut ids), None);
+        cand.take_over(&mut hidden);
+        assert_eq!(cand.phase(), Phase::Confirmed { id, misses: 0 });
+        assert!(hidden.is_deleted());
+        assert_eq!(ids.allocated(), 1, "no id spent");
+        assert_eq!(cand.frames_since_birth(), 2);
+        // It lives on as any confirmed track; the deleted one stays silent.
+        assert_eq!(cand.on_miss(DT, &p), None);
+        assert_eq!(hidden.force_delete(), None);
+        // Only a candidate takes over, and only a confirmed track's id.
+        let (mut a, a_id) = confirmed(&mut ids);
+        let (mut b, _) = confirmed(&mut ids);
+        a.take_over(&mut b);
+        assert_eq!((a.id(), b.is_confirmed()), (Some(a_id), true));
+        let mut c = Lifecycle::new_candidate();
+        let mut d = Lifecycle::new_candidate();
+        c.take_over(&mut d);
+        assert!(c.is_candidate() && d.is_candidate());
     }
 
     /// A freshly confirmed track and its id.

@@ -6,7 +6,9 @@
 //! track being born over the person; and a track started again facing
 //! about (`restart`, after a run of left-right swapped matches) or out of
 //! the depth mirror of its person (after a run of matches whose nose lies
-//! on the other side). All fit the same way (`fresh_pose`).
+//! on the other side). All fit the same way (`fresh_pose`). A candidate
+//! confirmed where a hidden track stands takes that track's id
+//! (`life_hit`): its person come out from behind someone.
 
 use super::*;
 
@@ -61,8 +63,56 @@ impl Tracker {
             return self.coast(i, self.hidden_now[i]);
         }
         self.stats.refound += 1;
-        let (score, dt) = (self.scores[j], self.dt);
-        (self.tracks[i].life).on_hit(score, dt, &self.life, &mut self.ids)
+        self.life_hit(i, self.scores[j])
+    }
+
+    /// Track `i`'s hit, scoring `score`, for its lifecycle. A candidate it
+    /// would confirm where a hidden track stands (`come_out`) is that
+    /// track's person come out from behind someone where its prediction did
+    /// not go: it takes the hidden track's id and first sighting, and the
+    /// hidden track ends without a `Left` (the person never left).
+    pub(super) fn life_hit(&mut self, i: usize, score: f64) -> Option<Event> {
+        let found = Some(&self.tracks[i])
+            .filter(|t| t.life.would_confirm(score, &self.life))
+            .and_then(|_| self.come_out(i));
+        if let Some(k) = found {
+            let mut from = self.tracks[k].life;
+            self.tracks[i].life.take_over(&mut from);
+            self.tracks[i].t_first_seen = self.tracks[k].t_first_seen;
+            self.tracks[k].life = from;
+            self.tracks[k].active = false;
+            self.stats.come_out += 1;
+            return None;
+        }
+        (self.tracks[i].life).on_hit(score, self.dt, &self.life, &mut self.ids)
+    }
+
+    /// The hidden track whose person standing track `i` is: confirmed,
+    /// missed behind someone other than `i` since its last hit and not
+    /// matched this frame, standing, its predicted root within COME_OUT_M
+    /// of `i`'s; the nearest. (A person who hides another as they pass is
+    /// not the one hidden.)
+    fn come_out(&self, i: usize) -> Option<usize> {
+        let me = &self.tracks[i];
+        if me.posture != Posture::Standing {
+            return None;
+        }
+        let at = root(&me.q);
+        (0..self.tracks.len())
+            .filter(|&k| {
+                let t = &self.tracks[k];
+                k != i
+                    && t.active
+                    && t.life.is_confirmed()
+                    && t.hidden_by.is_some_and(|o| o != i)
+                    && t.posture == Posture::Standing
+                    && self.row_match[k].is_none()
+                    && self.refound[k].is_none()
+            })
+            .map(|k| (k, root(&self.tracks[k].q_pred).distance(at)))
+            .filter(|&(_, d)| d <= COME_OUT_M)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| k)
     }
 
     /// Fits track `i` afresh to detection `j` (`fresh_pose`) and stores the
@@ -150,8 +200,8 @@ impl Tracker {
         t.t_first_seen = self.last_t.unwrap_or(0.0);
         t.active = true;
         self.stats.candidates += 1;
-        let (life, ev) = Lifecycle::spawn(score, &self.life, &mut self.ids);
-        t.life = life;
+        t.life = Lifecycle::new_candidate();
+        let ev = self.life_hit(i, score);
         self.events.extend(ev);
     }
 
@@ -165,7 +215,7 @@ impl Tracker {
         let cfg = &self.track_cfg;
         let t = &mut self.tracks[i];
         t.fitted = 0;
-        t.hidden = false;
+        t.hidden_by = None;
         t.feet.reset();
         let torso = init::person_size_2d(obs);
         let size = torso * obs.raw_scale();

@@ -72,6 +72,20 @@ const HIDDEN_MAX_SPEED: f64 = 1.5;
 /// duplicates, 26 before), the mean alone (55) and the smoothed velocity
 /// without its depth (20).
 const HIDDEN_VELOCITY_S: f64 = 1.0;
+/// A standing candidate confirmed with its root this close (m) to the
+/// predicted root of a standing track hidden behind someone else is that
+/// track's person, come out from behind them where the prediction did not
+/// go (`starts.rs`' `come_out`), and takes the hidden track's id. Found on
+/// the held-out kiosk's seed 105 (a dancer who crossed behind the striker
+/// and stopped there was predicted on past them, and born again beside the
+/// hidden track when they came out); chosen on the tuning part alone, 24
+/// seeds: at 0.5, 0.75, 1 and 1.5 m street duplicates 140 -> 129, 129,
+/// 116, 111 person-frames, the kiosk's with exact keypoints 42 -> 0 at
+/// each; from 0.75 m on, a rear passenger getting into the car (default
+/// config, so no seat seen) took the id of the one beside them, hidden
+/// behind the driver (cabin seed 18, count 0.73 -> 0.42). Seated people
+/// are left out for the same reason.
+const COME_OUT_M: f64 = 0.5;
 /// Fastest a root is predicted to move towards or away from the camera,
 /// m/s (a jog; people cross the view faster than they close on a camera).
 /// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
@@ -168,8 +182,9 @@ pub struct Track {
     pub in_view: bool,
     /// The ankles last seen, for foot contact.
     feet: Feet,
-    /// Missed while hidden behind a nearer person, since its last hit.
-    hidden: bool,
+    /// Missed while hidden behind a nearer person since its last hit: the
+    /// slot of the track it was last hidden behind.
+    hidden_by: Option<usize>,
     /// Matches in a row to a detection with left and right swapped.
     swap_run: u32,
     /// Matches in a row whose seen nose lies on the other side of the
@@ -195,6 +210,9 @@ pub struct TrackerStats {
     /// Tracks started again from a detection over their predicted box (see
     /// `refind`).
     pub refound: u64,
+    /// Candidates confirmed as a hidden track's person come out from
+    /// behind someone (COME_OUT_M), under its id.
+    pub come_out: u64,
     pub swaps_fixed: u64,
     /// Tracks started again facing about (FLIP_AFTER_SWAPS).
     pub turned_about: u64,
@@ -227,10 +245,11 @@ pub struct Tracker {
     swapped: Vec<bool>,
     row_match: Vec<Option<usize>>,
     det_taken: Vec<bool>,
-    /// Per slot: unmatched this frame and hidden behind a nearer person.
-    hidden_now: Vec<bool>,
+    /// Per slot: unmatched this frame and hidden behind the nearer track in
+    /// this slot (`hidden`).
+    hidden_now: Vec<Option<usize>>,
     /// Per track, this frame: matched, and its predicted box overlaps the
-    /// detection of a nearer matched track (`behind_someone`).
+    /// detection of a nearer matched track (`occluder`).
     overlapped_now: Vec<bool>,
     /// Per slot, this frame: the detection it starts again from (`refind`).
     refound: Vec<Option<usize>>,
@@ -273,7 +292,7 @@ impl Tracker {
             active: false,
             in_view: false,
             feet: Feet::default(),
-            hidden: false,
+            hidden_by: None,
             swap_run: 0,
             mirror_run: 0,
             posture: Posture::Standing,
@@ -297,7 +316,7 @@ impl Tracker {
             swapped: vec![false; n * MAX_DETECTIONS],
             row_match: vec![None; n],
             det_taken: vec![false; MAX_DETECTIONS],
-            hidden_now: vec![false; n],
+            hidden_now: vec![None; n],
             overlapped_now: vec![false; n],
             refound: vec![None; n],
             waiting: Vec::with_capacity(n),
@@ -388,9 +407,10 @@ impl Tracker {
         self.refind(nd);
         // Before any track is updated: every depth is last frame's.
         for i in 0..nt {
-            self.hidden_now[i] = self.row_match[i].is_none() && self.hidden(i);
+            self.hidden_now[i] = self.hidden(i).filter(|_| self.row_match[i].is_none());
             self.overlapped_now[i] = self.row_match[i].is_some()
-                && predicted_box(&self.tracks[i]).is_some_and(|b| self.behind_someone(i, b, 0.0));
+                && predicted_box(&self.tracks[i])
+                    .is_some_and(|b| self.occluder(i, b, 0.0).is_some());
         }
         for i in 0..nt {
             if !self.tracks[i].active {
@@ -422,7 +442,10 @@ impl Tracker {
         waiting.clear();
         waiting.extend((0..self.tracks.len()).filter(|&i| {
             let t = &self.tracks[i];
-            t.active && t.life.is_confirmed() && t.hidden && self.row_match[i].is_none()
+            t.active
+                && t.life.is_confirmed()
+                && t.hidden_by.is_some()
+                && self.row_match[i].is_none()
         }));
         waiting
             .sort_unstable_by(|&a, &b| depth(&self.tracks[a]).total_cmp(&depth(&self.tracks[b])));
@@ -450,26 +473,27 @@ impl Tracker {
         init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(area, b, share))
     }
 
-    /// Whether confirmed track `i` is hidden: its predicted box lies half
-    /// or more under the detection of a nearer track matched this frame,
-    /// and it moves slowly enough (HIDDEN_MAX_SPEED) for its prediction to
-    /// hold while hidden. Never with `occlusion_s = 0`.
-    fn hidden(&self, i: usize) -> bool {
+    /// The track confirmed track `i` is hidden behind, if it is: its
+    /// predicted box lies half or more under the detection of that nearer
+    /// track matched this frame, and it moves slowly enough
+    /// (HIDDEN_MAX_SPEED) for its prediction to hold while hidden. Never
+    /// with `occlusion_s = 0`.
+    fn hidden(&self, i: usize) -> Option<usize> {
         let me = &self.tracks[i];
         if !(me.active && me.life.is_confirmed()) || self.track_cfg.occlusion_s <= 0.0 {
-            return false;
+            return None;
         }
         let speed = root(&me.vel).length();
         predicted_box(me)
             .filter(|_| speed < HIDDEN_MAX_SPEED)
-            .is_some_and(|pred| self.behind_someone(i, pred, 0.5))
+            .and_then(|pred| self.occluder(i, pred, 0.5))
     }
 
-    /// Whether the detection of a track nearer than track `i` and matched
-    /// this frame covers `area` by `share` (`covers`).
-    fn behind_someone(&self, i: usize, area: (DVec2, DVec2), share: f64) -> bool {
+    /// A track nearer than track `i`, matched this frame, whose detection
+    /// covers `area` by `share` (`covers`).
+    fn occluder(&self, i: usize, area: (DVec2, DVec2), share: f64) -> Option<usize> {
         let me = &self.tracks[i];
-        (0..self.tracks.len()).any(|k| {
+        (0..self.tracks.len()).find(|&k| {
             let (o, Some(j)) = (&self.tracks[k], self.row_match[k]) else {
                 return false;
             };
@@ -536,8 +560,7 @@ impl Tracker {
             }
             self.update(i, &obs, self.scores[j]);
         }
-        let (score, dt) = (self.scores[j], self.dt);
-        (self.tracks[i].life).on_hit(score, dt, &self.life, &mut self.ids)
+        self.life_hit(i, self.scores[j])
     }
 
     /// Fits track `i` to its matched observation and refines its height.
@@ -563,7 +586,7 @@ impl Tracker {
         let t = &mut self.tracks[i];
         t.score = score;
         t.conf = obs.conf;
-        t.hidden = false;
+        t.hidden_by = None;
         let contact = t.feet.update(self.clock, obs, t.pred_size);
         // Both feet seen swinging: in flight, nothing stands on the floor.
         let flight = contact.iter().all(|c| !c.may_touch());
@@ -599,9 +622,9 @@ impl Tracker {
     /// person walking out of view leaves it), or `hidden` behind someone
     /// nearer at its mean velocity across the line of sight
     /// (`hide_velocity`), limbs held; it ends once it left the image.
-    fn coast(&mut self, i: usize, hidden: bool) -> Option<Event> {
+    fn coast(&mut self, i: usize, hidden: Option<usize>) -> Option<Event> {
         let t = &mut self.tracks[i];
-        if hidden {
+        if hidden.is_some() {
             hide_velocity(t, self.dt);
         }
         let mut q = t.q;
@@ -612,9 +635,9 @@ impl Tracker {
         if !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
             return t.life.force_delete();
         }
-        if hidden {
+        if hidden.is_some() {
             self.stats.hidden += 1;
-            t.hidden = true;
+            t.hidden_by = hidden;
             return t.life.on_hidden(self.dt, &self.life);
         }
         t.life.on_miss(self.dt, &self.life)

@@ -6,7 +6,7 @@
 //! ones, a track facing about and one in the depth mirror of its person.
 
 use super::*;
-use crate::sim::{generate, Scenario};
+use crate::sim::{generate, Part, Scenario};
 
 #[test]
 fn only_the_roots_speed_along_the_line_of_sight_is_capped() {
@@ -239,6 +239,37 @@ fn a_dancer_hidden_after_a_few_half_seen_fits_is_kept_where_they_dance() {
     }
 }
 
+/// People who come out from behind someone where their hidden track's
+/// prediction did not go (tuning part, exact keypoints: kiosk seed 21,
+/// street seed 16) are confirmed under the hidden track's id, not as a
+/// second track beside it (before: 42 and 17 duplicate person-frames, 2
+/// switches each).
+#[test]
+fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
+    for (scenario, seed) in [
+        (Scenario::Kiosk(Part::Tune), 21),
+        (Scenario::Street(Part::Tune), 16),
+    ] {
+        let (r, stats) = run_at(scenario, seed, 0.0, "");
+        assert!(stats.come_out > 0, "{scenario:?} {seed}: {stats:?}");
+        assert_eq!(r.duplicates, 0, "{scenario:?} {seed}: {r}");
+        assert!(r.id_switches <= 1, "{scenario:?} {seed}: {r}");
+    }
+}
+
+/// A walker who comes into view and passes in front of the hidden
+/// basketball player (street seed 18, tuning part), confirmed 0.35 m from
+/// the hidden track, is not the hidden person: the track hidden behind
+/// them keeps its id (before the rule said so: one switch more, count
+/// 0.950 -> 0.939).
+#[test]
+fn a_person_passing_in_front_of_a_hidden_one_does_not_take_their_id() {
+    let (r, stats) = run(Scenario::Street(Part::Tune), 18, "");
+    assert!(stats.hidden > 0, "{stats:?}");
+    assert_eq!(stats.come_out, 0, "{stats:?}");
+    assert!(r.id_switches <= 2 && r.count_accuracy >= 0.94, "{r}");
+}
+
 /// A walker tracked for a second whose track is then put 1.9 times too
 /// far along its line of sight (the drift of a half-seen person's depth):
 /// the gate refuses the next detection, and the track starts again from
@@ -333,7 +364,6 @@ fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
 /// track keeps the squatter (recall 0.997, root 10.6 %).
 #[test]
 fn a_squatter_whose_feet_are_hidden_is_not_pulled_nearer() {
-    use crate::sim::Part;
     let (r, _) = run(Scenario::Moves(Part::Tune), 4, "");
     assert_eq!(r.duplicates, 0, "{r}");
     assert_eq!(r.id_switches, 0, "{r}");
@@ -356,7 +386,7 @@ fn seated_occupants_unseen_legs_are_posed_on_the_seat() {
     let seated = crate::sim::in_car_keys();
     assert!(seated.contains("posture = \"seated\""), "{seated}");
     let standing = seated.replace("\"seated\"", "\"standing\"");
-    let cabin = Scenario::Cabin(crate::sim::Part::Tune);
+    let cabin = Scenario::Cabin(Part::Tune);
     let (sit, _) = run(cabin, 1, &seated);
     let (stand, _) = run(cabin, 1, &standing);
     let err = |r: &crate::sim::Report, k: usize| {
@@ -390,7 +420,7 @@ fn seated_occupants_unseen_legs_are_posed_on_the_seat() {
 /// squatter 252.0 -> 220.4 mm; the kicker and the turner unchanged.
 #[test]
 fn a_sitter_seen_whole_is_held_seated_by_their_legs() {
-    let moves = Scenario::Moves(crate::sim::Part::Tune);
+    let moves = Scenario::Moves(Part::Tune);
     let (auto, _) = run(moves, 1, "");
     let (stand, _) = run(moves, 1, "[fit]\nposture = \"standing\"\n");
     let motion = |r: &crate::sim::Report, m: &str| {
@@ -413,15 +443,25 @@ fn a_sitter_seen_whole_is_held_seated_by_their_legs() {
 
 /// [`run`] on kiosk seed `seed` (tuning part).
 fn kiosk(seed: u64, extra: &str) -> (crate::sim::Report, TrackerStats) {
-    run(Scenario::Kiosk(crate::sim::Part::Tune), seed, extra)
+    run(Scenario::Kiosk(Part::Tune), seed, extra)
 }
 
 /// `scenario`'s scene `seed` through the stage with `extra` TOML appended
 /// to its camera config: the evaluation and the tracker's stats.
 fn run(scenario: Scenario, seed: u64, extra: &str) -> (crate::sim::Report, TrackerStats) {
+    run_at(scenario, seed, 1.0, extra)
+}
+
+/// [`run`] at detector noise `noise` (0: exact keypoints).
+fn run_at(
+    scenario: Scenario,
+    seed: u64,
+    noise: f64,
+    extra: &str,
+) -> (crate::sim::Report, TrackerStats) {
     use crate::formats::PoseFrame;
     use crate::sim::evaluate;
-    let scene = generate(scenario, seed, 1.0);
+    let scene = generate(scenario, seed, noise);
     let text = format!("{}\n{extra}", scene.camera_toml);
     let cfg = Config::from_toml(&text, "scene").unwrap();
     let mut stage = crate::stage::Stage::new(&cfg);
@@ -540,7 +580,6 @@ fn a_track_matched_swapped_frame_after_frame_turns_about() {
 /// FLIP_AFTER_SWAPS swapped matches, 183.5 mm.
 #[test]
 fn a_runner_turning_about_is_not_tracked_facing_away() {
-    use crate::sim::Part;
     let (r, stats) = run(Scenario::Street(Part::Tune), 6, "");
     assert!(stats.turned_about >= 1, "{stats:?}");
     let runner = (r.per_motion.iter()).find(|m| m.motion == "run").unwrap();
@@ -597,7 +636,6 @@ fn a_track_in_the_depth_mirror_of_its_person_is_turned_by_the_face() {
 /// as firmly).
 #[test]
 fn a_player_tracked_in_their_depth_mirror_turns_back_by_their_face() {
-    use crate::sim::Part;
     let (r, stats) = run(Scenario::Street(Part::Tune), 5, "");
     assert!(stats.unmirrored >= 1, "{stats:?}");
     let player = (r.per_motion.iter())
