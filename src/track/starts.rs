@@ -88,8 +88,9 @@ impl Tracker {
     }
 
     /// The hidden track whose person standing track `i` is: confirmed,
-    /// missed behind someone other than `i` since its last hit and not
-    /// matched this frame, standing, its predicted root within COME_OUT_M
+    /// missed behind someone since its last hit, lastly (this frame, if
+    /// hidden now) behind someone other than `i`, not matched this frame,
+    /// standing, its predicted root within COME_OUT_M
     /// of `i`'s; the nearest. (A person who hides another as they pass is
     /// not the one hidden.)
     fn come_out(&self, i: usize) -> Option<usize> {
@@ -104,7 +105,8 @@ impl Tracker {
                 k != i
                     && t.active
                     && t.life.is_confirmed()
-                    && t.hidden_by.is_some_and(|o| o != i)
+                    && t.hidden_by.is_some()
+                    && self.hidden_now[k].or(t.hidden_by) != Some(i)
                     && t.posture == Posture::Standing
                     && self.row_match[k].is_none()
                     && self.refound[k].is_none()
