@@ -57,6 +57,18 @@ const SECOND_CHANCE_GATES: f64 = 2.5;
 /// walker's or a runner's path behind someone is not its prediction's (they
 /// turn, stop, come out elsewhere), and a kept track would double them.
 const HIDDEN_MAX_SPEED: f64 = 1.5;
+/// A hidden track whose mean speed (HIDDEN_VELOCITY_S) is below this, m/s,
+/// stays hidden while any of its predicted box lies under the nearer
+/// person's detection; half of it is needed to become hidden. A still
+/// person's cover comes and goes with the box of the one before them: in
+/// the cabin with the default config (seed 4) a rear passenger's hidden
+/// track, moving 3 cm/s, was no longer hidden once the front passenger's
+/// detection covered a little less than half of it, and died at
+/// `death_s`, the passenger uncounted for the last 2.7 s. Walkers are left
+/// to the half: for every hidden track alike, 24 tuning seeds, street
+/// duplicates went 129 -> 199 (a quarter covered) and 228 (any), kept past
+/// where the walkers came out. Measured at 0.1 and 0.2 m/s.
+const HIDDEN_STILL_SPEED: f64 = 0.2;
 /// Time constant (s) of the root's mean velocity, which a hidden track
 /// coasts at across the line of sight (`coast`). The smoothed velocity
 /// answers within a few frames, and a person half behind someone nearer is
@@ -475,7 +487,8 @@ impl Tracker {
 
     /// The track confirmed track `i` is hidden behind, if it is: its
     /// predicted box lies half or more under the detection of that nearer
-    /// track matched this frame, and it moves slowly enough
+    /// track matched this frame (any of it, for a still track hidden
+    /// already: HIDDEN_STILL_SPEED), and it moves slowly enough
     /// (HIDDEN_MAX_SPEED) for its prediction to hold while hidden. Never
     /// with `occlusion_s = 0`.
     fn hidden(&self, i: usize) -> Option<usize> {
@@ -486,7 +499,12 @@ impl Tracker {
         let speed = root(&me.vel).length();
         predicted_box(me)
             .filter(|_| speed < HIDDEN_MAX_SPEED)
-            .and_then(|pred| self.occluder(i, pred, 0.5))
+            .and_then(|pred| {
+                // Once hidden, a still person stays hidden while any of
+                // them is covered (HIDDEN_STILL_SPEED).
+                let still = me.hidden_by.is_some() && me.vel_mean.length() < HIDDEN_STILL_SPEED;
+                self.occluder(i, pred, if still { 0.0 } else { 0.5 })
+            })
     }
 
     /// A track nearer than track `i`, matched this frame, whose detection

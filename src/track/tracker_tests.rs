@@ -270,6 +270,19 @@ fn a_person_passing_in_front_of_a_hidden_one_does_not_take_their_id() {
     assert!(r.id_switches <= 2 && r.count_accuracy >= 0.94, "{r}");
 }
 
+/// A still person hidden behind someone stays hidden while any of them is
+/// covered (HIDDEN_STILL_SPEED): in the cabin with the default config
+/// (tuning seed 4) the rear passenger's hidden track was lost once the
+/// front passenger's detection covered a little less than half of it, and
+/// the passenger went uncounted for the last 2.7 s (count 0.503, one
+/// switch).
+#[test]
+fn a_still_person_hidden_stays_hidden_while_partly_covered() {
+    let (r, stats) = run(Scenario::Cabin(Part::Tune), 4, "");
+    assert!(stats.hidden > 0, "{stats:?}");
+    assert!(r.count_accuracy >= 0.95 && r.id_switches == 0, "{r}");
+}
+
 /// A walker tracked for a second whose track is then put 1.9 times too
 /// far along its line of sight (the drift of a half-seen person's depth):
 /// the gate refuses the next detection, and the track starts again from
