@@ -140,8 +140,8 @@ pub struct Lifecycle {
 impl Lifecycle {
     /// A fresh Candidate with no hits yet. The tracker must feed the birth
     /// detection to [`Lifecycle::on_hit`] in the birth frame (it counts as
-    /// hit 1, so `birth_frames <= 1` confirms right there); [`Lifecycle::spawn`]
-    /// does both at once.
+    /// hit 1, so `birth_frames <= 1` confirms right there); the tests'
+    /// `Lifecycle::spawn` does both at once.
     pub fn new_candidate() -> Lifecycle {
         Lifecycle {
             phase: Phase::Candidate { hits: 0 },
@@ -151,7 +151,9 @@ impl Lifecycle {
         }
     }
 
-    /// `new_candidate` followed by `on_hit(score, ..)` for the birth detection.
+    /// `new_candidate` followed by `on_hit(score, ..)` for the birth
+    /// detection (the tracker goes through its own `life_hit` instead).
+    #[cfg(test)]
     pub fn spawn(
         score: f64,
         p: &LifecycleParams,
@@ -211,13 +213,14 @@ impl Lifecycle {
         if self.is_deleted() {
             return None;
         }
+        let confirm = self.would_confirm(score, p);
         self.frames = self.frames.saturating_add(1);
         match self.phase {
             Phase::Deleted => None,
             Phase::Candidate { hits } => {
                 let hits = hits.saturating_add(1);
                 self.peak = self.peak.max(score);
-                if hits >= p.birth_frames.max(1) && self.peak > p.birth_score {
+                if confirm {
                     let id = ids.allocate();
                     self.phase = Phase::Confirmed { id, misses: 0 };
                     Some(Event::Entered { id })
@@ -234,8 +237,8 @@ impl Lifecycle {
         }
     }
 
-    /// Whether a hit scoring `score` would confirm this candidate (what
-    /// `on_hit` would do, without doing it).
+    /// Whether a hit scoring `score` would confirm this candidate: the
+    /// rule `on_hit` confirms by, without doing it.
     pub fn would_confirm(&self, score: f64, p: &LifecycleParams) -> bool {
         let Phase::Candidate { hits } = self.phase else {
             return false;
