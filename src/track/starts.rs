@@ -72,9 +72,8 @@ impl Tracker {
     /// not go: it takes the hidden track's id and first sighting, and the
     /// hidden track ends without a `Left` (the person never left).
     pub(super) fn life_hit(&mut self, i: usize, score: f64) -> Option<Event> {
-        let found = Some(&self.tracks[i])
-            .filter(|t| t.life.would_confirm(score, &self.life))
-            .and_then(|_| self.come_out(i));
+        let confirms = self.tracks[i].life.would_confirm(score, &self.life);
+        let found = if confirms { self.come_out(i) } else { None };
         if let Some(k) = found {
             let mut from = self.tracks[k].life;
             self.tracks[i].life.take_over(&mut from);

@@ -419,7 +419,10 @@ impl Tracker {
         self.refind(nd);
         // Before any track is updated: every depth is last frame's.
         for i in 0..nt {
-            self.hidden_now[i] = self.hidden(i).filter(|_| self.row_match[i].is_none());
+            self.hidden_now[i] = match self.row_match[i] {
+                None => self.hidden(i),
+                Some(_) => None,
+            };
             self.overlapped_now[i] = self.row_match[i].is_some()
                 && predicted_box(&self.tracks[i])
                     .is_some_and(|b| self.occluder(i, b, 0.0).is_some());
