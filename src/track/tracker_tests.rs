@@ -22,7 +22,7 @@ fn only_the_roots_speed_along_the_line_of_sight_is_capped() {
     q[dof::TX..=dof::TZ].copy_from_slice(&[3.0, 0.0, 4.0]);
     vel[dof::TX..=dof::TZ].copy_from_slice(&[6.0, 1.0, 8.0]);
     cap_radial_speed(&mut vel, &q);
-    let v = DVec3::from_slice(&vel[dof::TX..=dof::TZ]);
+    let v = root(&vel);
     let ray = DVec3::new(0.6, 0.0, 0.8);
     assert!((v.dot(ray) - MAX_RADIAL_SPEED).abs() < 1e-12, "{v}");
     assert!((v - ray * v.dot(ray) - DVec3::new(0.0, 1.0, 0.0)).length() < 1e-12);
@@ -212,8 +212,8 @@ fn a_hidden_track_coasts_at_its_mean_velocity_across_the_line_of_sight() {
     // The ray is (0.6, 0, 0.8): the mean's 0.5 m/s along it is dropped.
     let across = DVec3::new(0.0, 0.1, 0.0);
     assert!((t.vel_mean - across).length() < 1e-12, "{}", t.vel_mean);
-    assert!((DVec3::from_slice(&t.vel[dof::TX..=dof::TZ]) - across).length() < 1e-12);
-    let pred = DVec3::from_slice(&t.q_pred[dof::TX..=dof::TZ]);
+    assert!((root(&t.vel) - across).length() < 1e-12);
+    let pred = root(&t.q_pred);
     assert!(
         (pred - DVec3::new(3.0, 0.01, 4.0)).length() < 1e-12,
         "{pred}"
