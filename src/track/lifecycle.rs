@@ -237,6 +237,11 @@ impl Lifecycle {
         }
     }
 
+    /// Seconds missed since the last hit.
+    pub fn missed_s(&self) -> f64 {
+        self.missed_s
+    }
+
     /// Whether a hit scoring `score` would confirm this candidate: the
     /// rule `on_hit` confirms by, without doing it.
     pub fn would_confirm(&self, score: f64, p: &LifecycleParams) -> bool {

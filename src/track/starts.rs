@@ -7,8 +7,9 @@
 //! about (`restart`, after a run of left-right swapped matches) or out of
 //! the depth mirror of its person (after a run of matches whose nose lies
 //! on the other side). All fit the same way (`fresh_pose`). A candidate
-//! confirmed where a hidden track stands takes that track's id
-//! (`life_hit`): its person come out from behind someone.
+//! confirmed where a hidden track stands, or where a track went out of
+//! view, takes that track's id (`life_hit`): its person come out from
+//! behind someone, or back into view.
 
 use super::*;
 
@@ -67,53 +68,70 @@ impl Tracker {
     }
 
     /// Track `i`'s hit, scoring `score`, for its lifecycle. A candidate it
-    /// would confirm where a hidden track stands (`come_out`) is that
-    /// track's person come out from behind someone where its prediction did
-    /// not go: it takes the hidden track's id and first sighting, and the
-    /// hidden track ends without a `Left` (the person never left).
+    /// would confirm where a hidden track stands is that track's person
+    /// come out from behind someone where its prediction did not go; one
+    /// confirmed where a track went out of view is its person come back
+    /// (`whose`). Either way it takes the track's id and first sighting,
+    /// and that track ends without a `Left` (the person never left).
     pub(super) fn life_hit(&mut self, i: usize, score: f64) -> Option<Event> {
         let confirms = self.tracks[i].life.would_confirm(score, &self.life);
-        let found = if confirms { self.come_out(i) } else { None };
-        if let Some(k) = found {
+        let found = if confirms { self.whose(i) } else { None };
+        if let Some((k, back)) = found {
             let mut from = self.tracks[k].life;
             self.tracks[i].life.take_over(&mut from);
             self.tracks[i].t_first_seen = self.tracks[k].t_first_seen;
             self.tracks[k].life = from;
             self.tracks[k].active = false;
-            self.stats.come_out += 1;
+            if back {
+                self.stats.come_back += 1;
+            } else {
+                self.stats.come_out += 1;
+            }
             return None;
         }
         (self.tracks[i].life).on_hit(score, self.dt, &self.life, &mut self.ids)
     }
 
-    /// The hidden track whose person standing track `i` is: confirmed,
-    /// missed behind someone since its last hit, lastly (this frame, if
-    /// hidden now) behind someone other than `i`, not matched this frame,
-    /// standing, its predicted root within COME_OUT_M
-    /// of `i`'s; the nearest. (A person who hides another as they pass is
-    /// not the one hidden.)
-    fn come_out(&self, i: usize) -> Option<usize> {
+    /// The confirmed track whose person standing track `i` is, if any, and
+    /// whether it is one come back into view: a standing track not matched
+    /// this frame, the nearest of those missed behind someone since their
+    /// last hit, lastly (this frame, if hidden now) behind someone other
+    /// than `i`, with their predicted root within COME_OUT_M of `i`'s (a
+    /// person who hides another as they pass is not the one hidden); else
+    /// the nearest of those gone out of view (`away`) that went within
+    /// BACK_M of it.
+    fn whose(&self, i: usize) -> Option<(usize, bool)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
             return None;
         }
         let at = root(&me.q);
-        (0..self.tracks.len())
-            .filter(|&k| {
-                let t = &self.tracks[k];
-                k != i
-                    && t.active
-                    && t.life.is_confirmed()
-                    && t.hidden_by.is_some()
-                    && self.hidden_now[k].or(t.hidden_by) != Some(i)
-                    && t.posture == Posture::Standing
-                    && self.row_match[k].is_none()
-                    && self.refound[k].is_none()
-            })
-            .map(|k| (k, root(&self.tracks[k].q_pred).distance(at)))
-            .filter(|&(_, d)| d <= COME_OUT_M)
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(k, _)| k)
+        let nearest = |back: bool| {
+            (0..self.tracks.len())
+                .filter(|&k| {
+                    let t = &self.tracks[k];
+                    let kind = if back {
+                        t.away
+                    } else {
+                        t.hidden_by.is_some() && self.hidden_now[k].or(t.hidden_by) != Some(i)
+                    };
+                    k != i
+                        && t.active
+                        && t.life.is_confirmed()
+                        && kind
+                        && t.posture == Posture::Standing
+                        && self.row_match[k].is_none()
+                        && self.refound[k].is_none()
+                })
+                .map(|k| {
+                    let t = &self.tracks[k];
+                    (k, root(if back { &t.q } else { &t.q_pred }).distance(at))
+                })
+                .filter(|&(_, d)| d <= if back { BACK_M } else { COME_OUT_M })
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(k, _)| (k, back))
+        };
+        nearest(false).or_else(|| nearest(true))
     }
 
     /// Fits track `i` afresh to detection `j` (`fresh_pose`) and stores the
@@ -182,10 +200,27 @@ impl Tracker {
             self.stats.births_refused_overlap += 1;
             return;
         }
-        let Some(i) = self.tracks.iter().position(|t| !t.active) else {
+        // A free slot, else the one held out of view longest.
+        let free = self.tracks.iter().position(|t| !t.active).or_else(|| {
+            (0..self.tracks.len())
+                .filter(|&k| self.tracks[k].away)
+                .max_by(|&a, &b| {
+                    self.tracks[a]
+                        .life
+                        .missed_s()
+                        .total_cmp(&self.tracks[b].life.missed_s())
+                })
+        });
+        let Some(i) = free else {
             self.stats.births_refused_full += 1;
             return;
         };
+        if self.tracks[i].active {
+            let ev = self.tracks[i].life.force_delete();
+            self.events.extend(ev);
+            self.tracks[i].active = false;
+            self.tracks[i].away = false;
+        }
         let (obs, score) = (self.obs[j], self.scores[j]);
         let t = &mut self.tracks[i];
         t.height.reset();
@@ -217,6 +252,7 @@ impl Tracker {
         let t = &mut self.tracks[i];
         t.fitted = 0;
         t.hidden_by = None;
+        t.away = false;
         t.feet.reset();
         let torso = init::person_size_2d(obs);
         let size = torso * obs.raw_scale();

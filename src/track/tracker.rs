@@ -46,8 +46,19 @@ const MIN_SHARED: usize = 3;
 /// next frame (0 = the last frame difference alone, the plain constant-
 /// velocity model, which feeds every frame's noise into the prediction).
 const VELOCITY_SMOOTHING: f64 = 0.6;
-/// A coasting track whose projection keeps fewer sites in the image has left.
+/// A coasting track whose projection keeps fewer sites in the image has
+/// gone out of view (`coast`).
 const MIN_SITES_IN_VIEW: usize = 5;
+/// A standing candidate confirmed with its root this close (m) to where a
+/// standing track went out of view (`away`, held for `occlusion_s`) is
+/// that person come back, and takes the track's id (`whose`). In the
+/// street a runner leaving the view at its edge came back 0.1-1.7 m from
+/// where they left (tuning seeds 1-24), each time under a new id. Chosen
+/// on the tuning part, 48 seeds: street ID switches 188 -> 146, 141, 137,
+/// 135 at 1, 1.5, 2 and 3 m, every other figure unchanged; the smaller
+/// of the near-equals, as a wider circle takes in more of whoever else
+/// enters there.
+const BACK_M: f64 = 1.5;
 /// A confirmed track that was hidden behind a nearer person and that the
 /// gated assignment left unmatched may still take an unassigned detection
 /// over its predicted box (half of the smaller box or more) costing up to
@@ -87,7 +98,7 @@ const HIDDEN_VELOCITY_S: f64 = 1.0;
 /// A standing candidate confirmed with its root this close (m) to the
 /// predicted root of a standing track hidden behind someone else is that
 /// track's person, come out from behind them where the prediction did not
-/// go (`starts.rs`' `come_out`), and takes the hidden track's id. Found on
+/// go (`starts.rs`' `whose`), and takes the hidden track's id. Found on
 /// the held-out kiosk's seed 105 (a dancer who crossed behind the striker
 /// and stopped there was predicted on past them, and born again beside the
 /// hidden track when they came out); chosen on the tuning part alone, 24
@@ -197,6 +208,9 @@ pub struct Track {
     /// Missed while hidden behind a nearer person since its last hit: the
     /// slot of the track it was last hidden behind.
     hidden_by: Option<usize>,
+    /// Gone out of view, held where it went while it may come back
+    /// (`coast`).
+    away: bool,
     /// Matches in a row to a detection with left and right swapped.
     swap_run: u32,
     /// Matches in a row whose seen nose lies on the other side of the
@@ -225,6 +239,11 @@ pub struct TrackerStats {
     /// Candidates confirmed as a hidden track's person come out from
     /// behind someone (COME_OUT_M), under its id.
     pub come_out: u64,
+    /// Candidates confirmed as a track's person come back into view
+    /// (BACK_M), under its id.
+    pub come_back: u64,
+    /// Track-frames held out of view (`away`).
+    pub away: u64,
     pub swaps_fixed: u64,
     /// Tracks started again facing about (FLIP_AFTER_SWAPS).
     pub turned_about: u64,
@@ -305,6 +324,7 @@ impl Tracker {
             in_view: false,
             feet: Feet::default(),
             hidden_by: None,
+            away: false,
             swap_run: 0,
             mirror_run: 0,
             posture: Posture::Standing,
@@ -399,7 +419,10 @@ impl Tracker {
         let nt = self.tracks.len();
         for i in 0..nt {
             for j in 0..nd {
-                let (c, sw) = if self.tracks[i].active {
+                // A track out of view comes back only as a new
+                // candidate's person (`whose`): fitted afresh, since
+                // they may turn round out of view.
+                let (c, sw) = if self.tracks[i].active && !self.tracks[i].away {
                     association_cost(&self.tracks[i], &self.obs[j])
                 } else {
                     (f64::INFINITY, false)
@@ -608,6 +631,7 @@ impl Tracker {
         t.score = score;
         t.conf = obs.conf;
         t.hidden_by = None;
+        t.away = false;
         let contact = t.feet.update(self.clock, obs, t.pred_size);
         // Both feet seen swinging: in flight, nothing stands on the floor.
         let flight = contact.iter().all(|c| !c.may_touch());
@@ -653,8 +677,22 @@ impl Tracker {
         t.skel.forward(&q, &mut self.ws.pose);
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
         t.conf = [0.0; NUM_KEYPOINTS];
-        if !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
-            return t.life.force_delete();
+        if t.away || !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
+            // Gone out of view: a standing confirmed person is held where
+            // they went for `occlusion_s`, uncounted, in case they come
+            // back (`whose`); anyone else has left.
+            let hold = t.life.is_confirmed()
+                && t.posture == Posture::Standing
+                && self.track_cfg.occlusion_s > 0.0;
+            if !hold {
+                return t.life.force_delete();
+            }
+            t.away = true;
+            t.hidden_by = None;
+            t.vel = [0.0; NUM_DOFS];
+            t.vel_mean = DVec3::ZERO;
+            self.stats.away += 1;
+            return t.life.on_hidden(self.dt, &self.life);
         }
         if hidden.is_some() {
             self.stats.hidden += 1;

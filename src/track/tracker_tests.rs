@@ -270,6 +270,25 @@ fn a_person_passing_in_front_of_a_hidden_one_does_not_take_their_id() {
     assert!(r.id_switches <= 2 && r.count_accuracy >= 0.94, "{r}");
 }
 
+/// People who go out of view at the image's edge and come back (street
+/// seed 12, tuning part: three returns) are confirmed again under their
+/// ids (`whose`) where they return within `occlusion_s` of leaving:
+/// 1 ID switch where each return was one (3); no duplicates, as before.
+/// With `occlusion_s = 0` nobody is held.
+#[test]
+fn a_person_come_back_into_view_keeps_their_id() {
+    let (r, stats) = run(Scenario::Street(Part::Tune), 12, "");
+    assert!(stats.come_back > 0 && stats.away > 0, "{stats:?}");
+    assert!(r.id_switches <= 1 && r.duplicates == 0, "{r}");
+    let (r, stats) = run(
+        Scenario::Street(Part::Tune),
+        12,
+        "[tracking]\nocclusion_s = 0.0\n",
+    );
+    assert_eq!((stats.come_back, stats.away), (0, 0), "{stats:?}");
+    assert!(r.id_switches >= 3, "{r}");
+}
+
 /// A still person hidden behind someone stays hidden while any of them is
 /// covered (HIDDEN_STILL_SPEED): in the cabin with the default config
 /// (tuning seed 4) the rear passenger's hidden track was lost once the
