@@ -50,8 +50,9 @@ const VELOCITY_SMOOTHING: f64 = 0.6;
 /// gone out of view (`coast`).
 const MIN_SITES_IN_VIEW: usize = 5;
 /// A standing candidate confirmed with its root this close (m) to where a
-/// standing track went out of view (`away`, held for `occlusion_s`) is
-/// that person come back, and takes the track's id (`whose`). In the
+/// standing track went out of view (`away`, held for `occlusion_s`), or
+/// to where one lost in view has coasted to since, is that person come
+/// back, and takes the track's id (`whose`). In the
 /// street a runner leaving the view at its edge came back 0.1-1.7 m from
 /// where they left (tuning seeds 1-24), each time under a new id. Chosen
 /// on the tuning part, 48 seeds: street ID switches 188 -> 146, 141, 137,
@@ -208,8 +209,8 @@ pub struct Track {
     /// Missed while hidden behind a nearer person since its last hit: the
     /// slot of the track it was last hidden behind.
     hidden_by: Option<usize>,
-    /// Gone out of view, held where it went while it may come back
-    /// (`coast`).
+    /// Held, unlisted, while its person may come back (`hold`): gone out
+    /// of view (frozen where it went) or lost in view.
     away: bool,
     /// Matches in a row to a detection with left and right swapped.
     swap_run: u32,
@@ -519,7 +520,7 @@ impl Tracker {
     /// with `occlusion_s = 0`.
     fn hidden(&self, i: usize) -> Option<usize> {
         let me = &self.tracks[i];
-        if !(me.active && me.life.is_confirmed()) || self.track_cfg.occlusion_s <= 0.0 {
+        if !(me.active && me.life.is_confirmed() && !me.away) || self.track_cfg.occlusion_s <= 0.0 {
             return None;
         }
         let speed = root(&me.vel).length();
@@ -677,29 +678,56 @@ impl Tracker {
         t.skel.forward(&q, &mut self.ws.pose);
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
         t.conf = [0.0; NUM_KEYPOINTS];
-        if t.away || !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW) {
+        let hold = t.life.is_confirmed()
+            && t.posture == Posture::Standing
+            && self.track_cfg.occlusion_s > 0.0;
+        let gone = !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW);
+        if gone || t.away {
             // Gone out of view: a standing confirmed person is held where
             // they went for `occlusion_s`, uncounted, in case they come
             // back (`whose`); anyone else has left.
-            let hold = t.life.is_confirmed()
-                && t.posture == Posture::Standing
-                && self.track_cfg.occlusion_s > 0.0;
             if !hold {
                 return t.life.force_delete();
             }
-            t.away = true;
-            t.hidden_by = None;
-            t.vel = [0.0; NUM_DOFS];
-            t.vel_mean = DVec3::ZERO;
-            self.stats.away += 1;
-            return t.life.on_hidden(self.dt, &self.life);
+            if gone {
+                t.vel = [0.0; NUM_DOFS];
+                t.vel_mean = DVec3::ZERO;
+            }
+            return self.hold(i);
         }
         if hidden.is_some() {
             self.stats.hidden += 1;
             t.hidden_by = hidden;
             return t.life.on_hidden(self.dt, &self.life);
         }
-        t.life.on_miss(self.dt, &self.life)
+        let mut probe = t.life;
+        let ev = probe.on_miss(self.dt, &self.life);
+        if ev.is_some() && hold {
+            // Lost in view past `death_s`: held the same way (`hold`),
+            // coasting on at its mean velocity, limbs still.
+            let v = t.vel_mean;
+            t.vel = [0.0; NUM_DOFS];
+            t.vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
+            return self.hold(i);
+        }
+        t.life = probe;
+        ev
+    }
+
+    /// Holds track `i`, unlisted and uncounted, for `occlusion_s` in case
+    /// its person comes back (`whose`): one gone out of view, and one
+    /// missed in view for `death_s` while not hidden behind anyone (a
+    /// runner too fast to count as hidden, a detector's lapse), which was
+    /// deleted there before. That second case, 48 tuning seeds: street ID
+    /// switches 141 -> 130 (exact keypoints 113 -> 107), kiosk 10 -> 7 (8
+    /// -> 5), every other figure identical.
+    fn hold(&mut self, i: usize) -> Option<Event> {
+        let t = &mut self.tracks[i];
+        t.away = true;
+        t.in_view = false;
+        t.hidden_by = None;
+        self.stats.away += 1;
+        t.life.on_hidden(self.dt, &self.life)
     }
 }
 

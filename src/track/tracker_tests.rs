@@ -565,6 +565,43 @@ impl Feed {
     }
 }
 
+/// A standing person the detector loses in view is unlisted after
+/// `death_s` and held (`hold`); seen again there, they are confirmed under
+/// their id with no event. Lost for good, their `left` comes
+/// `occlusion_s` after they were last seen.
+#[test]
+fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
+    let mut feed = Feed::new();
+    for _ in 0..10 {
+        feed.step(0.0, false);
+    }
+    let id = feed.live().life.id().expect("confirmed");
+    let mut events = Vec::new();
+    let gap = |feed: &mut Feed, frames: usize, events: &mut Vec<Event>| {
+        for _ in 0..frames {
+            feed.tracker.step(feed.t, &[]);
+            feed.t += REF_DT;
+            events.extend_from_slice(feed.tracker.events());
+        }
+    };
+    gap(&mut feed, 15, &mut events);
+    assert_eq!(feed.tracker.confirmed().count(), 0, "unlisted at death_s");
+    assert!(events.is_empty(), "{events:?}");
+    for _ in 0..3 {
+        feed.step(0.0, false);
+        events.extend_from_slice(feed.tracker.events());
+    }
+    let back: Vec<_> = feed.tracker.confirmed().map(|t| t.life.id()).collect();
+    assert_eq!(back, [Some(id)]);
+    assert!(events.is_empty(), "{events:?}");
+    assert_eq!(feed.tracker.stats.come_back, 1);
+    // Unlisted at 0.25 s, held until 1.5 s after last seen: then left.
+    gap(&mut feed, 43, &mut events);
+    assert!(events.is_empty(), "{events:?}");
+    gap(&mut feed, 3, &mut events);
+    assert_eq!(events, [Event::Left { id }]);
+}
+
 /// A person who turns about (here at once) is seen with left and right on
 /// the other sides; the association takes that as the detector's swap and
 /// fits the mirrored labels, so the track went on facing the camera. After
