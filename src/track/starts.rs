@@ -7,9 +7,9 @@
 //! about (`restart`, after a run of left-right swapped matches) or out of
 //! the depth mirror of its person (after a run of matches whose nose lies
 //! on the other side). All fit the same way (`fresh_pose`). A candidate
-//! confirmed where a hidden track stands, or where a track went out of
-//! view, takes that track's id (`life_hit`): its person come out from
-//! behind someone, or back into view.
+//! confirmed where a hidden track stands, or where a held one (gone out
+//! of view, or lost in view) lies, takes that track's id (`life_hit`):
+//! its person come out from behind someone, or back.
 
 use super::*;
 
@@ -70,7 +70,7 @@ impl Tracker {
     /// Track `i`'s hit, scoring `score`, for its lifecycle. A candidate it
     /// would confirm where a hidden track stands is that track's person
     /// come out from behind someone where its prediction did not go; one
-    /// confirmed where a track went out of view is its person come back
+    /// confirmed where a held track lies is its person come back
     /// (`whose`). Either way it takes the track's id and first sighting,
     /// and that track ends without a `Left` (the person never left).
     pub(super) fn life_hit(&mut self, i: usize, score: f64) -> Option<Event> {
@@ -98,8 +98,8 @@ impl Tracker {
     /// last hit, lastly (this frame, if hidden now) behind someone other
     /// than `i`, with their predicted root within COME_OUT_M of `i`'s (a
     /// person who hides another as they pass is not the one hidden); else
-    /// the nearest of those gone out of view (`away`) that went within
-    /// BACK_M of it.
+    /// the nearest of those held (`away`: gone out of view, or lost in
+    /// view) whose root lies within BACK_M of it.
     fn whose(&self, i: usize) -> Option<(usize, bool)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
@@ -200,7 +200,7 @@ impl Tracker {
             self.stats.births_refused_overlap += 1;
             return;
         }
-        // A free slot, else the one held out of view longest.
+        // A free slot, else the one held (`away`) longest.
         let free = self.tracks.iter().position(|t| !t.active).or_else(|| {
             (0..self.tracks.len())
                 .filter(|&k| self.tracks[k].away)

@@ -240,10 +240,11 @@ pub struct TrackerStats {
     /// Candidates confirmed as a hidden track's person come out from
     /// behind someone (COME_OUT_M), under its id.
     pub come_out: u64,
-    /// Candidates confirmed as a track's person come back into view
-    /// (BACK_M), under its id.
+    /// Candidates confirmed as a held track's person come back (BACK_M),
+    /// under its id.
     pub come_back: u64,
-    /// Track-frames held out of view (`away`).
+    /// Track-frames held unlisted (`hold`): gone out of view or lost in
+    /// view.
     pub away: u64,
     pub swaps_fixed: u64,
     /// Tracks started again facing about (FLIP_AFTER_SWAPS).
@@ -420,9 +421,9 @@ impl Tracker {
         let nt = self.tracks.len();
         for i in 0..nt {
             for j in 0..nd {
-                // A track out of view comes back only as a new
+                // A held track (`hold`) comes back only as a new
                 // candidate's person (`whose`): fitted afresh, since
-                // they may turn round out of view.
+                // they may have turned round unseen.
                 let (c, sw) = if self.tracks[i].active && !self.tracks[i].away {
                     association_cost(&self.tracks[i], &self.obs[j])
                 } else {
