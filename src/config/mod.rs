@@ -204,8 +204,9 @@ pub struct TrackingConfig {
     pub death_frames: Option<u32>,
     /// Seconds a confirmed track hidden behind a nearer tracked person may
     /// go unseen (instead of `death_s`), kept by prediction and counted;
-    /// also how long a standing one gone out of view is held, uncounted,
-    /// to come back under its id.
+    /// also how long after last seen a standing one gone out of view, or
+    /// lost in view past `death_s`, is held, uncounted, to come back under
+    /// its id.
     pub occlusion_s: f64,
     /// A matched detection scoring below this counts as a miss for its track.
     pub keep_score: f64,
