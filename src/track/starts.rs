@@ -219,7 +219,6 @@ impl Tracker {
             let ev = self.tracks[i].life.force_delete();
             self.events.extend(ev);
             self.tracks[i].active = false;
-            self.tracks[i].away = false;
         }
         let (obs, score) = (self.obs[j], self.scores[j]);
         let t = &mut self.tracks[i];

@@ -633,7 +633,6 @@ impl Tracker {
         t.score = score;
         t.conf = obs.conf;
         t.hidden_by = None;
-        t.away = false;
         let contact = t.feet.update(self.clock, obs, t.pred_size);
         // Both feet seen swinging: in flight, nothing stands on the floor.
         let flight = contact.iter().all(|c| !c.may_touch());
@@ -684,9 +683,9 @@ impl Tracker {
             && self.track_cfg.occlusion_s > 0.0;
         let gone = !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW);
         if gone || t.away {
-            // Gone out of view: a standing confirmed person is held where
-            // they went for `occlusion_s`, uncounted, in case they come
-            // back (`whose`); anyone else has left.
+            // Gone out of view, or held already: a standing confirmed
+            // person is held (frozen where they went, if gone), uncounted,
+            // in case they come back (`whose`); anyone else has left.
             if !hold {
                 return t.life.force_delete();
             }

@@ -552,7 +552,12 @@ impl Feed {
     /// One frame showing `standing(yaw, swap)`.
     fn step(&mut self, yaw: f64, swap: bool) {
         let det = standing(&self.cam, yaw, swap);
-        self.tracker.step(self.t, &[det]);
+        self.frame(&[det]);
+    }
+
+    /// One frame showing `dets`.
+    fn frame(&mut self, dets: &[DetPerson]) {
+        self.tracker.step(self.t, dets);
         self.t += REF_DT;
     }
 
@@ -579,8 +584,7 @@ fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
     let mut events = Vec::new();
     let gap = |feed: &mut Feed, frames: usize, events: &mut Vec<Event>| {
         for _ in 0..frames {
-            feed.tracker.step(feed.t, &[]);
-            feed.t += REF_DT;
+            feed.frame(&[]);
             events.extend_from_slice(feed.tracker.events());
         }
     };
