@@ -203,11 +203,13 @@ pub struct TrackingConfig {
     /// frame rate and on frames the daemon drops).
     pub death_frames: Option<u32>,
     /// Seconds a confirmed track hidden behind a nearer tracked person may
-    /// go unseen (instead of `death_s`), kept by prediction and counted;
-    /// also how long after last seen a standing one gone out of view, or
-    /// lost in view past `death_s`, is held, uncounted, to come back under
-    /// its id.
+    /// go unseen (instead of `death_s`), kept by prediction and counted.
     pub occlusion_s: f64,
+    /// Seconds after last seen that a standing confirmed track gone out of
+    /// view, or lost in view past `death_s`, is held, unlisted and
+    /// uncounted, to come back under its id; its `left` comes then. 0
+    /// holds nobody.
+    pub away_s: f64,
     /// A matched detection scoring below this counts as a miss for its track.
     pub keep_score: f64,
     /// Upper bound on simultaneous tracks (candidates included).
@@ -233,6 +235,7 @@ impl Default for TrackingConfig {
             death_s: 0.25,
             death_frames: None,
             occlusion_s: 1.5,
+            away_s: 3.0,
             keep_score: 0.25,
             max_persons: 8,
             gate: 1.0,
@@ -514,11 +517,10 @@ impl Config {
                 t.death_s
             ));
         }
-        if !(t.occlusion_s.is_finite() && t.occlusion_s >= 0.0 && t.occlusion_s <= 3600.0) {
-            p.push(format!(
-                "tracking.occlusion_s = {} must be in [0, 3600] seconds",
-                t.occlusion_s
-            ));
+        for (key, s) in [("occlusion_s", t.occlusion_s), ("away_s", t.away_s)] {
+            if !(s.is_finite() && (0.0..=3600.0).contains(&s)) {
+                p.push(format!("tracking.{key} = {s} must be in [0, 3600] seconds"));
+            }
         }
         range_u(&mut p, "tracking.height_frames", t.height_frames, 1, 10_000);
         if t.max_persons == 0 || t.max_persons > MAX_PERSONS {
@@ -764,19 +766,21 @@ mod tests {
     }
 
     #[test]
-    fn occlusion_s_defaults_and_bad_values_are_named() {
+    fn occlusion_s_and_away_s_default_and_bad_values_are_named() {
         let c = Config::from_toml(MIN, "t.toml").unwrap();
-        assert_eq!(c.tracking.occlusion_s, 1.5);
-        for bad in ["-1.0", "nan", "4000.0"] {
-            let text = format!("{MIN}[tracking]\nocclusion_s = {bad}\n");
-            let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
-            assert!(
-                e.contains("tracking.occlusion_s") && e.contains("[0, 3600]"),
-                "{e}"
-            );
+        assert_eq!((c.tracking.occlusion_s, c.tracking.away_s), (1.5, 3.0));
+        for key in ["occlusion_s", "away_s"] {
+            for bad in ["-1.0", "nan", "4000.0"] {
+                let text = format!("{MIN}[tracking]\n{key} = {bad}\n");
+                let e = Config::from_toml(&text, "t.toml").unwrap_err().to_string();
+                assert!(
+                    e.contains(&format!("tracking.{key} = ")) && e.contains("[0, 3600]"),
+                    "{e}"
+                );
+            }
+            let text = format!("{MIN}[tracking]\n{key} = 0.0\n");
+            assert!(Config::from_toml(&text, "t.toml").is_ok(), "0 turns it off");
         }
-        let text = format!("{MIN}[tracking]\nocclusion_s = 0.0\n");
-        assert!(Config::from_toml(&text, "t.toml").is_ok(), "0 turns it off");
     }
 
     #[test]

@@ -19,6 +19,8 @@
 //! * A confirmed track missed while hidden behind a nearer person (the
 //!   tracker tells) lives up to `occlusion_s` of misses instead (never less
 //!   than `death_s`); missed and no longer hidden, `death_s` applies again.
+//! * A confirmed track the tracker holds (gone out of view, or lost in
+//!   view) lives up to `away_s` of misses (never less than `death_s`).
 //! * `force_delete` deletes at once (e.g. the track left the image).
 //! * A candidate whose confirming hit (`would_confirm`) the tracker finds
 //!   to be a hidden confirmed track's person may `take_over` that track:
@@ -63,6 +65,9 @@ pub struct LifecycleParams {
     pub death_frames: Option<u32>,
     /// Seconds of misses a hidden confirmed track survives.
     pub occlusion_s: f64,
+    /// Seconds of misses a held confirmed track survives (gone out of
+    /// view, or lost in view).
+    pub away_s: f64,
     /// A matched detection scoring below this counts as a miss.
     pub keep_score: f64,
     /// A candidate is confirmed only once one of its detections scored above
@@ -77,6 +82,7 @@ impl From<&TrackingConfig> for LifecycleParams {
             death_s: t.death_s,
             death_frames: t.death_frames,
             occlusion_s: t.occlusion_s,
+            away_s: t.away_s,
             keep_score: t.keep_score,
             birth_score: t.birth_score,
         }
@@ -272,16 +278,25 @@ impl Lifecycle {
     /// matched detection. Deletes a candidate silently; returns `Left` when a
     /// confirmed track has been missed for `death_s` (or `death_frames`).
     pub fn on_miss(&mut self, dt: f64, p: &LifecycleParams) -> Option<Event> {
-        self.miss(dt, p, false)
+        self.miss(dt, p, None)
     }
 
     /// A miss while hidden behind a nearer person: as [`Lifecycle::on_miss`]
     /// but a confirmed track lives `occlusion_s` (at least `death_s`).
     pub fn on_hidden(&mut self, dt: f64, p: &LifecycleParams) -> Option<Event> {
-        self.miss(dt, p, true)
+        self.miss(dt, p, Some(p.occlusion_s))
     }
 
-    fn miss(&mut self, dt: f64, p: &LifecycleParams, hidden: bool) -> Option<Event> {
+    /// A miss while held (gone out of view, or lost in view): as
+    /// [`Lifecycle::on_miss`] but a confirmed track lives `away_s` (at
+    /// least `death_s`).
+    pub fn on_away(&mut self, dt: f64, p: &LifecycleParams) -> Option<Event> {
+        self.miss(dt, p, Some(p.away_s))
+    }
+
+    /// A miss; a confirmed track lives `life_s` of misses (at least
+    /// `death_s`) if given, else `death_s` (or `death_frames`).
+    fn miss(&mut self, dt: f64, p: &LifecycleParams, life_s: Option<f64>) -> Option<Event> {
         if self.is_deleted() {
             return None;
         }
@@ -295,11 +310,11 @@ impl Lifecycle {
             Phase::Confirmed { id, misses } => {
                 let misses = misses.saturating_add(1);
                 self.missed_s += dt;
-                let dead = match p.death_frames {
-                    _ if hidden => self.missed_s >= p.occlusion_s.max(p.death_s) - 1e-9,
-                    Some(n) => misses >= n.max(1),
+                let dead = match (life_s, p.death_frames) {
+                    (Some(s), _) => self.missed_s >= s.max(p.death_s) - 1e-9,
+                    (None, Some(n)) => misses >= n.max(1),
                     // A hair of slack: 8 frames at 30 fps are 0.2666.. s.
-                    None => self.missed_s >= p.death_s - 1e-9,
+                    (None, None) => self.missed_s >= p.death_s - 1e-9,
                 };
                 if dead {
                     self.phase = Phase::Deleted;
@@ -336,6 +351,7 @@ mod tests {
             death_s: 0.0,
             death_frames: Some(death),
             occlusion_s: 0.0,
+            away_s: 0.0,
             keep_score: 0.3,
             birth_score: 0.25,
         }
@@ -377,6 +393,34 @@ mod tests {
         for _ in 0..7 {
             assert_eq!(lc.on_hidden(DT, &short), None, "death_s still holds");
         }
+    }
+
+    #[test]
+    fn a_held_track_lives_away_s_hidden_ones_occlusion_s() {
+        let p = LifecycleParams {
+            death_s: 0.25,
+            death_frames: None,
+            occlusion_s: 1.0,
+            away_s: 2.0,
+            ..params(1, 1)
+        };
+        let mut ids = IdAllocator::new();
+        let (mut lc, _) = Lifecycle::spawn(0.9, &p, &mut ids);
+        // Missed 0.5 s in view, then held: away_s counts from the last hit.
+        for _ in 0..7 {
+            assert_eq!(lc.on_miss(DT, &p), None);
+        }
+        for _ in 7..59 {
+            assert_eq!(lc.on_away(DT, &p), None, "held past occlusion_s");
+        }
+        assert_eq!(lc.on_away(DT, &p), Some(Event::Left { id: 1 }));
+        // away_s below death_s is death_s.
+        let short = LifecycleParams { away_s: 0.0, ..p };
+        let (mut lc, _) = Lifecycle::spawn(0.9, &short, &mut ids);
+        for _ in 0..7 {
+            assert_eq!(lc.on_away(DT, &short), None, "death_s still holds");
+        }
+        assert_eq!(lc.on_away(DT, &short), Some(Event::Left { id: 2 }));
     }
 
     #[test]

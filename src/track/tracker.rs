@@ -50,7 +50,7 @@ const VELOCITY_SMOOTHING: f64 = 0.6;
 /// gone out of view (`coast`).
 const MIN_SITES_IN_VIEW: usize = 5;
 /// A standing candidate confirmed with its root this close (m) to where a
-/// standing track went out of view (`away`, held for `occlusion_s`), or
+/// standing track went out of view (`away`, held for `away_s`), or
 /// to where one lost in view has coasted to since, is that person come
 /// back, and takes the track's id (`whose`). In the
 /// street a runner leaving the view at its edge came back 0.1-1.7 m from
@@ -678,9 +678,8 @@ impl Tracker {
         t.skel.forward(&q, &mut self.ws.pose);
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
         t.conf = [0.0; NUM_KEYPOINTS];
-        let hold = t.life.is_confirmed()
-            && t.posture == Posture::Standing
-            && self.track_cfg.occlusion_s > 0.0;
+        let hold =
+            t.life.is_confirmed() && t.posture == Posture::Standing && self.track_cfg.away_s > 0.0;
         let gone = !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW);
         if gone || t.away {
             // Gone out of view, or held already: a standing confirmed
@@ -714,20 +713,24 @@ impl Tracker {
         ev
     }
 
-    /// Holds track `i`, unlisted and uncounted, for `occlusion_s` in case
-    /// its person comes back (`whose`): one gone out of view, and one
-    /// missed in view for `death_s` while not hidden behind anyone (a
-    /// runner too fast to count as hidden, a detector's lapse), which was
-    /// deleted there before. That second case, 48 tuning seeds: street ID
-    /// switches 141 -> 130 (exact keypoints 113 -> 107), kiosk 10 -> 7 (8
-    /// -> 5), every other figure identical.
+    /// Holds track `i`, unlisted and uncounted, until `away_s` after its
+    /// last hit in case its person comes back (`whose`): one gone out of
+    /// view, and one missed in view for `death_s` while not hidden behind
+    /// anyone (a runner too fast to count as hidden, a detector's lapse),
+    /// which was deleted there before. That second case, 48 tuning seeds:
+    /// street ID switches 141 -> 130 (exact keypoints 113 -> 107), kiosk
+    /// 10 -> 7 (8 -> 5), every other figure identical (both held for
+    /// `occlusion_s`, 1.5 s, then). Held for 1.5, 2, 3, 4 and 6 s instead
+    /// (48 tuning seeds): street ID switches 130, 120, 108, 102, 95, every
+    /// count and duplicate identical (a held track is never listed); the
+    /// longer, the later a `left` event, so the default is 3 s.
     fn hold(&mut self, i: usize) -> Option<Event> {
         let t = &mut self.tracks[i];
         t.away = true;
         t.in_view = false;
         t.hidden_by = None;
         self.stats.away += 1;
-        t.life.on_hidden(self.dt, &self.life)
+        t.life.on_away(self.dt, &self.life)
     }
 }
 

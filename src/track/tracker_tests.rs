@@ -175,11 +175,13 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
 /// weight: without it their fits from 5-6 keypoints moved in depth, the
 /// velocity coasted the hidden track away and a new id was born (one
 /// switch each in seeds 2 and 6). Without keeping hidden tracks
-/// (`occlusion_s = 0`) seed 2 has a switch and counts 0.947 (0.969 with).
+/// (`occlusion_s = 0`, and `away_s = 0` so that the track lost is not
+/// held unlisted either) seed 2 has a switch and counts 0.947 (0.969
+/// with).
 #[test]
 fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
     let (kept, stats) = kiosk(2, "");
-    let (dropped, _) = kiosk(2, "[tracking]\nocclusion_s = 0.0");
+    let (dropped, _) = kiosk(2, "[tracking]\nocclusion_s = 0.0\naway_s = 0.0");
     assert!(stats.hidden > 10, "{stats:?}");
     assert!(
         kept.count_accuracy >= 0.96 && kept.id_switches == 0,
@@ -272,9 +274,9 @@ fn a_person_passing_in_front_of_a_hidden_one_does_not_take_their_id() {
 
 /// People who go out of view at the image's edge and come back (street
 /// seed 12, tuning part: three returns) are confirmed again under their
-/// ids (`whose`) where they return within `occlusion_s` of leaving:
+/// ids (`whose`) where they return within `away_s` of leaving:
 /// 1 ID switch where each return was one (3); no duplicates, as before.
-/// With `occlusion_s = 0` nobody is held.
+/// With `away_s = 0` nobody is held.
 #[test]
 fn a_person_come_back_into_view_keeps_their_id() {
     let (r, stats) = run(Scenario::Street(Part::Tune), 12, "");
@@ -283,7 +285,7 @@ fn a_person_come_back_into_view_keeps_their_id() {
     let (r, stats) = run(
         Scenario::Street(Part::Tune),
         12,
-        "[tracking]\nocclusion_s = 0.0\n",
+        "[tracking]\naway_s = 0.0\n",
     );
     assert_eq!((stats.come_back, stats.away), (0, 0), "{stats:?}");
     assert!(r.id_switches >= 3, "{r}");
@@ -572,8 +574,8 @@ impl Feed {
 
 /// A standing person the detector loses in view is unlisted after
 /// `death_s` and held (`hold`); seen again there, they are confirmed under
-/// their id with no event. Lost for good, their `left` comes
-/// `occlusion_s` after they were last seen.
+/// their id with no event. Lost for good, their `left` comes `away_s`
+/// after they were last seen.
 #[test]
 fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
     let mut feed = Feed::new();
@@ -599,8 +601,8 @@ fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
     assert_eq!(back, [Some(id)]);
     assert!(events.is_empty(), "{events:?}");
     assert_eq!(feed.tracker.stats.come_back, 1);
-    // Unlisted at 0.25 s, held until 1.5 s after last seen: then left.
-    gap(&mut feed, 43, &mut events);
+    // Unlisted at 0.25 s, held until 3 s after last seen: then left.
+    gap(&mut feed, 88, &mut events);
     assert!(events.is_empty(), "{events:?}");
     gap(&mut feed, 3, &mut events);
     assert_eq!(events, [Event::Left { id }]);
