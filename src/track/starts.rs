@@ -20,10 +20,26 @@ use super::*;
 /// the track then coasts on as missed.
 const REFIND_DEPTH_RATIO: f64 = 2.0;
 
+/// The share of the smaller box by which a detection must overlap a
+/// track's predicted box for `refind` to try it. A hidden track's
+/// predicted box holds its limbs still, while its person's detection
+/// spans their arms: kiosk tuning seed 36, the dancer come out from behind
+/// the striker with arms out covered 0.47 of the box, was refused, and a
+/// second track was born on them (10 duplicate person-frames). Chosen on
+/// the tuning part, 48 seeds: kiosk ID switches and duplicates 7 / 17 at
+/// 0.5, 4 / 1 at 0.4, 5 / 1 at 0.3 down to 0.05; at 0.4 every other
+/// scene's row identical (the dancers' MPJPE 200.4 -> 200.1 mm). Lower,
+/// the street gained (at 0.1 duplicates 198 -> 155) but the cabin lost
+/// (0.3: default config 2 -> 3 switches, 0 -> 6 duplicates; 0.1: the
+/// in-car config's duplicates 56 -> 174, not traced), and kiosk seed 38's
+/// hidden dancer was restarted at 8.5 m from a detection barely over
+/// their box (true 5.8 m).
+const REFIND_COVER: f64 = 0.4;
+
 impl Tracker {
     /// Gives each confirmed track still unmatched (second chances included)
-    /// the unassigned detection that lies over its predicted box (half of
-    /// the smaller box or more), costs at most SECOND_CHANCE_GATES gates and
+    /// the unassigned detection that lies over its predicted box
+    /// (REFIND_COVER of the smaller box or more), costs at most SECOND_CHANCE_GATES gates and
     /// could start a track (`may_start`); the pair that costs least first,
     /// so a detection over two tracks' boxes goes to the likelier one.
     /// Seen in the kiosk: a half-hidden dancer's track, matched from a few
@@ -43,7 +59,7 @@ impl Tracker {
                 })
                 .filter_map(|i| predicted_box(&self.tracks[i]).map(|b| (i, b)))
                 .flat_map(|(i, b)| (0..nd).map(move |j| (i, b, j)))
-                .filter(|&(_, b, j)| !self.det_taken[j] && self.covers(j, b, 0.5))
+                .filter(|&(_, b, j)| !self.det_taken[j] && self.covers(j, b, REFIND_COVER))
                 .map(|(i, _, j)| (i, j, self.cost[i * nd + j]))
                 .filter(|&(_, j, c)| c <= gate && self.may_start(j, nd))
                 .min_by(|a, b| a.2.total_cmp(&b.2));

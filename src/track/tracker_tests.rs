@@ -245,7 +245,9 @@ fn a_dancer_hidden_after_a_few_half_seen_fits_is_kept_where_they_dance() {
 /// prediction did not go (tuning part, exact keypoints: kiosk seed 21,
 /// street seed 16) are confirmed under the hidden track's id, not as a
 /// second track beside it (before: 42 and 17 duplicate person-frames, 2
-/// switches each).
+/// switches each). Since REFIND_COVER (0.4 of the box, was half) the
+/// kiosk's dancer is found again (`refind`) before a track is born on
+/// them, which serves as well; the street's walker still comes out.
 #[test]
 fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
     for (scenario, seed) in [
@@ -253,7 +255,11 @@ fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
         (Scenario::Street(Part::Tune), 16),
     ] {
         let (r, stats) = run_at(scenario, seed, 0.0, "");
-        assert!(stats.come_out > 0, "{scenario:?} {seed}: {stats:?}");
+        let taken = match scenario {
+            Scenario::Kiosk(_) => stats.refound,
+            _ => stats.come_out,
+        };
+        assert!(taken > 0, "{scenario:?} {seed}: {stats:?}");
         assert_eq!(r.duplicates, 0, "{scenario:?} {seed}: {r}");
         assert!(r.id_switches <= 1, "{scenario:?} {seed}: {r}");
     }
@@ -360,6 +366,20 @@ fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
         assert!(r.count_accuracy >= 0.95, "seed {seed}: {r}");
         assert!(!refinds || stats.refound > 0, "seed {seed}: {stats:?}");
     }
+}
+
+/// Kiosk seed 36 (tuning part): the dancer comes out from behind the
+/// striker with arms out; their detection's box covered 0.47 of the
+/// hidden track's predicted box (limbs held still), short of half, so
+/// `refind` did not try it and a second track was born on them (2 ID
+/// switches, 10 duplicate person-frames). From REFIND_COVER (0.4) on, the
+/// hidden track takes them back.
+#[test]
+fn a_dancer_come_out_with_arms_out_is_found_again_not_doubled() {
+    let (r, stats) = kiosk(36, "");
+    assert!(stats.refound > 0, "{stats:?}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+    assert!(r.count_accuracy >= 0.99, "{r}");
 }
 
 /// Kiosk seed 10: the dancer behind the striker, matched from 7-17
