@@ -115,7 +115,13 @@ impl Tracker {
     /// than `i`, with their predicted root within COME_OUT_M of `i`'s (a
     /// person who hides another as they pass is not the one hidden); else
     /// the nearest of those held (`away`: gone out of view, or lost in
-    /// view) whose root lies within BACK_M of it.
+    /// view) whose root, or where their hold began, lies within BACK_M of
+    /// it (a person lost in view may have moved on, as the held track
+    /// coasts, or stayed: kiosk tuning seeds 28 and 43, a dancer lost
+    /// behind the striker for 2.3 s and seen again 1.4 m from where the
+    /// hold began, while their track had coasted 2 m on, got a new id;
+    /// 48 tuning seeds: kiosk ID switches 4 -> 2, street with exact
+    /// keypoints 87 -> 86, every other figure identical).
     fn whose(&self, i: usize) -> Option<(usize, bool)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
@@ -141,7 +147,15 @@ impl Tracker {
                 })
                 .map(|k| {
                     let t = &self.tracks[k];
-                    (k, root(if back { &t.q } else { &t.q_pred }).distance(at))
+                    let d = root(if back { &t.q } else { &t.q_pred }).distance(at);
+                    (
+                        k,
+                        if back {
+                            d.min(t.held_at.distance(at))
+                        } else {
+                            d
+                        },
+                    )
                 })
                 .filter(|&(_, d)| d <= if back { BACK_M } else { COME_OUT_M })
                 .min_by(|a, b| a.1.total_cmp(&b.1))

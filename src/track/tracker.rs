@@ -51,8 +51,8 @@ const VELOCITY_SMOOTHING: f64 = 0.6;
 const MIN_SITES_IN_VIEW: usize = 5;
 /// A standing candidate confirmed with its root this close (m) to where a
 /// standing track went out of view (`away`, held for `away_s`), or
-/// to where one lost in view has coasted to since, is that person come
-/// back, and takes the track's id (`whose`). In the
+/// to where one lost in view was unlisted or has coasted to since, is
+/// that person come back, and takes the track's id (`whose`). In the
 /// street a runner leaving the view at its edge came back 0.1-1.7 m from
 /// where they left (tuning seeds 1-24), each time under a new id. Chosen
 /// on the tuning part, 48 seeds: street ID switches 188 -> 146, 141, 137,
@@ -212,6 +212,9 @@ pub struct Track {
     /// Held, unlisted, while its person may come back (`hold`): gone out
     /// of view (frozen where it went) or lost in view.
     away: bool,
+    /// The root where the hold began (`hold`): where a track gone out of
+    /// view stays, and where one lost in view was when it was unlisted.
+    held_at: DVec3,
     /// Matches in a row to a detection with left and right swapped.
     swap_run: u32,
     /// Matches in a row whose seen nose lies on the other side of the
@@ -327,6 +330,7 @@ impl Tracker {
             feet: Feet::default(),
             hidden_by: None,
             away: false,
+            held_at: DVec3::ZERO,
             swap_run: 0,
             mirror_run: 0,
             posture: Posture::Standing,
@@ -726,6 +730,9 @@ impl Tracker {
     /// longer, the later a `left` event, so the default is 3 s.
     fn hold(&mut self, i: usize) -> Option<Event> {
         let t = &mut self.tracks[i];
+        if !t.away {
+            t.held_at = root(&t.q);
+        }
         t.away = true;
         t.in_view = false;
         t.hidden_by = None;

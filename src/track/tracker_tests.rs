@@ -628,6 +628,21 @@ fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
     assert_eq!(events, [Event::Left { id }]);
 }
 
+/// Kiosk tuning seeds 28 and 43: the dancer, lost behind the striker (not
+/// hidden: their half-seen fits gave the track more than
+/// HIDDEN_MAX_SPEED), is held while lost and coasts on at its mean
+/// velocity; they stayed, and were seen again 2.3 s later 1.4 m from
+/// where the hold began but 2 m from the coasted track: a new id. Taken
+/// back where either lies within BACK_M, they keep their id.
+#[test]
+fn a_dancer_lost_in_view_and_seen_again_where_they_stood_keeps_their_id() {
+    for seed in [28, 43] {
+        let (r, stats) = kiosk(seed, "");
+        assert!(stats.come_back > 0, "seed {seed}: {stats:?}");
+        assert_eq!((r.id_switches, r.duplicates), (0, 0), "seed {seed}: {r}");
+    }
+}
+
 /// A person who turns about (here at once) is seen with left and right on
 /// the other sides; the association takes that as the detector's swap and
 /// fits the mirrored labels, so the track went on facing the camera. After
