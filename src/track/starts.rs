@@ -39,9 +39,10 @@ const REFIND_COVER: f64 = 0.4;
 impl Tracker {
     /// Gives each confirmed track still unmatched (second chances included)
     /// the unassigned detection that lies over its predicted box
-    /// (REFIND_COVER of the smaller box or more), costs at most SECOND_CHANCE_GATES gates and
-    /// could start a track (`may_start`); the pair that costs least first,
-    /// so a detection over two tracks' boxes goes to the likelier one.
+    /// (REFIND_COVER of the smaller box or more), costs at most
+    /// SECOND_CHANCE_GATES gates and could start a track (`may_start`);
+    /// the pair that costs least first, so a detection over two tracks'
+    /// boxes goes to the likelier one.
     /// Seen in the kiosk: a half-hidden dancer's track, matched from a few
     /// keypoints, drifted 2 m too far in 1 s; the gate then refused the
     /// dancer's detections and a second track was born on them.
@@ -147,15 +148,11 @@ impl Tracker {
                 })
                 .map(|k| {
                     let t = &self.tracks[k];
-                    let d = root(if back { &t.q } else { &t.q_pred }).distance(at);
-                    (
-                        k,
-                        if back {
-                            d.min(t.held_at.distance(at))
-                        } else {
-                            d
-                        },
-                    )
+                    let d = match back {
+                        true => root(&t.q).distance(at).min(t.held_at.distance(at)),
+                        false => root(&t.q_pred).distance(at),
+                    };
+                    (k, d)
                 })
                 .filter(|&(_, d)| d <= if back { BACK_M } else { COME_OUT_M })
                 .min_by(|a, b| a.1.total_cmp(&b.1))
