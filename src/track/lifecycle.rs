@@ -357,14 +357,21 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_hidden_track_lives_occlusion_s_and_dies_at_death_s_once_unhidden() {
-        let p = LifecycleParams {
+    /// `params(1, 1)` with death in seconds (`death_s` 0.25) and the given
+    /// lives of hidden and held tracks.
+    fn in_seconds(occlusion_s: f64, away_s: f64) -> LifecycleParams {
+        LifecycleParams {
             death_s: 0.25,
             death_frames: None,
-            occlusion_s: 1.0,
+            occlusion_s,
+            away_s,
             ..params(1, 1)
-        };
+        }
+    }
+
+    #[test]
+    fn a_hidden_track_lives_occlusion_s_and_dies_at_death_s_once_unhidden() {
+        let p = in_seconds(1.0, 0.0);
         let mut ids = IdAllocator::new();
         let (mut lc, _) = Lifecycle::spawn(0.9, &p, &mut ids);
         // 29 hidden misses (0.97 s) keep it; the 30th deletes it.
@@ -397,13 +404,7 @@ mod tests {
 
     #[test]
     fn a_held_track_lives_away_s_hidden_ones_occlusion_s() {
-        let p = LifecycleParams {
-            death_s: 0.25,
-            death_frames: None,
-            occlusion_s: 1.0,
-            away_s: 2.0,
-            ..params(1, 1)
-        };
+        let p = in_seconds(1.0, 2.0);
         let mut ids = IdAllocator::new();
         let (mut lc, _) = Lifecycle::spawn(0.9, &p, &mut ids);
         // Missed 0.5 s in view, then held: away_s counts from the last hit.
@@ -665,11 +666,7 @@ mod tests {
 
     #[test]
     fn death_in_seconds_is_the_same_at_any_frame_rate() {
-        let p = LifecycleParams {
-            death_s: 0.25,
-            death_frames: None,
-            ..params(1, 1)
-        };
+        let p = in_seconds(0.0, 0.0);
         // Frames to deletion at 30, 15 and 10 fps, and at 30 fps with every
         // other frame dropped (intervals of 2/30 s).
         for (dt, misses) in [(1.0 / 30.0, 8), (1.0 / 15.0, 4), (0.1, 3), (2.0 / 30.0, 4)] {
