@@ -172,6 +172,25 @@ const ACCEL_DT_EXPONENT: i32 = 2;
 /// six seeds), and the car's occupants, seen from the chest up, were fitted
 /// worse. Chosen on the bench's tuning part (13, 15, 16, 17 and a ramp).
 const PRIOR_MIN_KEYPOINTS: usize = 16;
+/// Fewest keypoints a standing person's detection partly behind someone
+/// nearer (`overlapped_now`) must show for its size to count as its own,
+/// its depth then fitted with `fit.accel_depth`'s soft weight; with fewer,
+/// and for a seated person (seats and the people in front cut their
+/// image), the depth keeps the full weight (the kiosk's dancer behind the
+/// striker, fitted from a few keypoints, moved in depth and was born
+/// again). The full weight at any overlap held a runner's depth to its
+/// prediction while they ran behind someone with head and torso in view:
+/// in the street the runner is partly behind a nearer person half the
+/// time, their root then 9.2 % of depth off (4.1 % in the clear; tuning
+/// seeds 1-24), trailing the truth by 3-4 frames. Chosen on the tuning
+/// part, 48 seeds, `fit`/`eval` per seed (street switches / duplicates;
+/// kiosk count / switches / duplicates): at any overlap (before) 108 /
+/// 198, 0.975 / 2 / 1; never (no rule) 95 / 93, 0.970 / 3 / 2; from 6
+/// keypoints 93 / 93, 0.975 / 2 / 2; 7: 96 / 115, the kiosk the same; 8:
+/// 100 / 132; 10: 97 / 176; both shoulders and hips seen: 97 / 173. For
+/// seated people too, the in-car cabin lost (its passengers' roots 9.16
+/// -> 9.31 % of depth, switches 4 -> 6).
+const SIZED_MIN_KEYPOINTS: usize = 6;
 
 /// One tracked person.
 #[derive(Debug, Clone)]
@@ -626,9 +645,11 @@ impl Tracker {
         if init::seen(obs) < PRIOR_MIN_KEYPOINTS {
             w.w_prior = 0.0;
         }
-        if self.overlapped_now[i] {
-            // Partly behind someone nearer, its size is not its own: the
-            // depth keeps the full acceleration weight.
+        let sized = t.posture == Posture::Standing && init::seen(obs) >= SIZED_MIN_KEYPOINTS;
+        if self.overlapped_now[i] && !sized {
+            // Partly behind someone nearer and barely seen (or seated), its
+            // size is not its own: the depth keeps the full acceleration
+            // weight.
             w.accel_depth = w.accel_depth.max(1.0);
         }
         let iterations = self.fit_cfg.iterations;
