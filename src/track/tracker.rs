@@ -175,21 +175,21 @@ const PRIOR_MIN_KEYPOINTS: usize = 16;
 /// Fewest keypoints a standing person's detection partly behind someone
 /// nearer (`overlapped_now`) must show for its size to count as its own,
 /// its depth then fitted with `fit.accel_depth`'s soft weight; with fewer,
-/// and for a seated person (seats and the people in front cut their
-/// image), the depth keeps the full weight (the kiosk's dancer behind the
-/// striker, fitted from a few keypoints, moved in depth and was born
-/// again). The full weight at any overlap held a runner's depth to its
-/// prediction while they ran behind someone with head and torso in view:
-/// in the street the runner is partly behind a nearer person half the
-/// time, their root then 9.2 % of depth off (4.1 % in the clear; tuning
-/// seeds 1-24), trailing the truth by 3-4 frames. Chosen on the tuning
-/// part, 48 seeds, `fit`/`eval` per seed (street switches / duplicates;
-/// kiosk count / switches / duplicates): at any overlap (before) 108 /
-/// 198, 0.975 / 2 / 1; never (no rule) 95 / 93, 0.970 / 3 / 2; from 6
-/// keypoints 93 / 93, 0.975 / 2 / 2; 7: 96 / 115, the kiosk the same; 8:
-/// 100 / 132; 10: 97 / 176; both shoulders and hips seen: 97 / 173. For
-/// seated people too, the in-car cabin lost (its passengers' roots 9.16
-/// -> 9.31 % of depth, switches 4 -> 6).
+/// and for a seated person (seats and the people in front cut their image),
+/// the depth keeps the full weight (the kiosk's dancer behind the striker,
+/// fitted from a few keypoints, moved in depth and was born again). The
+/// full weight at any overlap held a runner's depth to its prediction while
+/// they ran behind someone with head and torso in view: in the street the
+/// runner is partly behind a nearer person half the time, their root then
+/// 11.0 % of depth off (5.5 % in the clear; tuning seeds 1-24; now 8.7 and
+/// 4.9 %), trailing the truth by 3-4 frames. Chosen on the tuning part, 48
+/// seeds, `fit`/`eval` per seed (street switches / duplicates; kiosk count
+/// / switches / duplicates): at any overlap (before) 108 / 198, 0.975 / 2 /
+/// 1; never (no rule) 95 / 93, 0.970 / 3 / 2; from 6 keypoints 93 / 93,
+/// 0.975 / 2 / 2; 7: 96 / 115, the kiosk the same; 8: 100 / 132; 10: 97 /
+/// 176; both shoulders and hips seen: 97 / 173. For seated people too, the
+/// in-car cabin lost (its passengers' roots 9.16 -> 9.31 % of depth,
+/// switches 4 -> 6).
 const SIZED_MIN_KEYPOINTS: usize = 6;
 
 /// One tracked person.
