@@ -642,10 +642,11 @@ impl Tracker {
             self.dt,
             t.posture,
         );
-        if init::seen(obs) < PRIOR_MIN_KEYPOINTS {
+        let seen = init::seen(obs);
+        if seen < PRIOR_MIN_KEYPOINTS {
             w.w_prior = 0.0;
         }
-        let sized = t.posture == Posture::Standing && init::seen(obs) >= SIZED_MIN_KEYPOINTS;
+        let sized = t.posture == Posture::Standing && seen >= SIZED_MIN_KEYPOINTS;
         if self.overlapped_now[i] && !sized {
             // Partly behind someone nearer and barely seen (or seated), its
             // size is not its own: the depth keeps the full acceleration
