@@ -1,9 +1,11 @@
 //! Tracking: association of detections with tracks, track lifecycle, the
 //! initialisation of new persons, foot contact (stance), the face as a cue
-//! to facing, and the per-frame tracker tying them to the fitter.
+//! to facing, the facing as a cue to a mover's radial velocity (heading),
+//! and the per-frame tracker tying them to the fitter.
 
 pub mod assign;
 pub mod facing;
+pub mod heading;
 pub mod init;
 pub mod lifecycle;
 pub mod stance;

@@ -352,5 +352,6 @@ impl Tracker {
         t.conf = obs.conf;
         t.swap_run = 0;
         t.mirror_run = 0;
+        t.in_clear = false;
     }
 }

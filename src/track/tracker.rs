@@ -12,6 +12,7 @@
 
 use super::assign::Assigner;
 use super::facing;
+use super::heading;
 use super::init::{self, HeightEstimator};
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
 use super::stance::{self, Feet};
@@ -241,6 +242,9 @@ pub struct Track {
     mirror_run: u32,
     /// The posture its fit holds it to (`fit.posture`).
     posture: Posture,
+    /// Matched last frame and not partly behind anyone nearer: its radial
+    /// velocity follows its facing (`heading`).
+    in_clear: bool,
 }
 
 /// Counters of the run.
@@ -351,6 +355,7 @@ impl Tracker {
             away: false,
             held_at: DVec3::ZERO,
             swap_run: 0,
+            in_clear: false,
             mirror_run: 0,
             posture: Posture::Standing,
         };
@@ -680,6 +685,7 @@ impl Tracker {
         };
         fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
+        t.in_clear = !self.overlapped_now[i];
         if self.overlapped_now[i] {
             let keep = OVERLAPPED_VELOCITY_KEEP.powf(self.dt / REF_DT);
             t.vel[dof::TX..=dof::TZ].iter_mut().for_each(|v| *v *= keep);
@@ -696,6 +702,7 @@ impl Tracker {
     /// (`hide_velocity`), limbs held; it ends once it left the image.
     fn coast(&mut self, i: usize, hidden: Option<usize>) -> Option<Event> {
         let t = &mut self.tracks[i];
+        t.in_clear = false;
         if hidden.is_some() {
             hide_velocity(t, self.dt);
         }
@@ -914,8 +921,14 @@ fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
 }
 
 /// Constant (smoothed) velocity prediction of `t` for this frame, `dt`
-/// seconds on, and its projection.
+/// seconds on, and its projection; a track in the clear moves towards or
+/// away from the camera at its speed along its facing (`heading`).
 fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
+    if t.in_clear {
+        let v = heading::radial_velocity(&t.skel, &t.q, root(&t.vel), t.vel_mean);
+        t.vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
+        cap_radial_speed(&mut t.vel, &t.q);
+    }
     for d in 0..NUM_DOFS {
         t.q_pred[d] = t.q[d] + t.vel[d] * dt;
     }

@@ -420,6 +420,18 @@ fn a_runner_partly_behind_someone_keeps_up_in_depth() {
     assert!(runner.root_err_pct < 8.0, "{r}");
 }
 
+/// Street seed 26 (tuning part): the runner, turning back to their spot
+/// in the clear, was fitted in depth where their prediction took them,
+/// at the speed they had run across the view, and trailed the truth
+/// (their root 8.25 % of depth off). Moving where they face
+/// (`heading`), their radial velocity turns with them: 3.56 %.
+#[test]
+fn a_runner_turning_towards_the_camera_is_followed_in_depth() {
+    let (r, _) = run(Scenario::Street(Part::Tune), 26, "");
+    let runner = (r.per_motion.iter()).find(|m| m.motion == "run").unwrap();
+    assert!(runner.root_err_pct < 5.0, "{r}");
+}
+
 /// Moves seed 4 (tuning part): the squatter at 5.9 m behind the sitter
 /// shows head and shoulders, the ankles only as the detector's guesses.
 /// The fit held the hidden feet on the floor, and a standing model held

@@ -1,0 +1,153 @@
+//! A moving person's velocity towards or away from the camera, from the way
+//! they face. One camera sees depth worst: a track's radial velocity comes
+//! from its fitted depths, which follow the prediction where the image says
+//! little, so after a runner turns towards the camera their depth trails the
+//! truth by several frames (3-4 in the street, their root then fitted too
+//! far while they close in). Their heading is seen at once, and walkers and
+//! runners move where they face: a track moving at MOVING_SPEED or more (its
+//! mean velocity, so a fit's jitter or a turn on the spot does not count)
+//! has the radial part of its velocity set to its speed along its facing.
+//! Across the line of sight the image measures the velocity well and it is
+//! kept. Someone moving against their facing (backing away, or a fit turned
+//! the wrong way round) keeps their velocity.
+
+use crate::body::skeleton::dof;
+use crate::body::{Skeleton, NUM_DOFS};
+use glam::{DMat3, DVec3};
+
+/// Least horizontal speed of a track's mean velocity (m/s) for it to count
+/// as moving where it faces: a brisk walk. Tuned on the bench's tuning part
+/// (48 street and kiosk seeds): 1 and 2 m/s (see `radial_from_facing`).
+pub const MOVING_SPEED: f64 = 1.5;
+
+/// A velocity whose direction lies further from the facing than this
+/// (cosine; 120 degrees) is kept as it is: someone moving backwards, or a
+/// fit facing the wrong way.
+const AGAINST_COS: f64 = -0.5;
+
+/// The horizontal direction a skeleton at `q` faces, camera frame (at
+/// yaw 0 the body faces the camera; the yaw turns it about the body's
+/// vertical).
+pub fn facing(skel: &Skeleton, q: &[f64; NUM_DOFS]) -> DVec3 {
+    let up = up(skel);
+    let f = skel.base * DMat3::from_rotation_y(q[dof::YAW]) * DVec3::NEG_Z;
+    (f - up * f.dot(up)).normalize_or_zero()
+}
+
+/// The floor's up (the body's vertical) of `skel`, camera frame.
+fn up(skel: &Skeleton) -> DVec3 {
+    -(skel.base * DVec3::Y)
+}
+
+/// The root velocity `vel` of a person at root `at`, facing `facing`
+/// (`facing()`), whose mean velocity is `vel_mean`, with its radial part
+/// (horizontal, along the line of sight) set to its horizontal speed along
+/// its facing; `vel` unchanged for a person slower than MOVING_SPEED or
+/// moving against their facing. `up` is the floor's up.
+///
+/// Chosen on the tuning part (48 street and kiosk seeds, `fit`/`eval` per
+/// seed: runners' root error, street count / switches / duplicates, kiosk
+/// the same): without 7.19 %, 0.951 / 93 / 93, 0.975 / 2 / 2; the radial
+/// part set (this; the tracker then caps it at MAX_RADIAL_SPEED as every
+/// prediction) 6.22 %, 0.950 / 96 / 87, the kiosk identical (uncapped
+/// 6.16 %, 0.951 / 94 / 91); moved a third of the way to it per frame
+/// 6.50 %, 0.951 / 92 / 95; for tracks partly behind someone nearer too
+/// 5.91 %, but street duplicates 132, for those of them seen from 6
+/// keypoints 5.87 % and 107 (their velocity decays on purpose,
+/// `OVERLAPPED_VELOCITY_KEEP`); the whole horizontal velocity turned to
+/// the facing, a third of the way per frame, 5.99 % with the overlapped,
+/// duplicates 130, without them 6.55 % and 103; gated on the smoothed
+/// instead of the mean velocity, the kiosk 0.974 / 5 / 13; from 1 m/s (a
+/// third of the way) 6.46 %, from 2 m/s (uncapped) 6.59 %.
+pub fn radial_from_facing(
+    vel: DVec3,
+    vel_mean: DVec3,
+    at: DVec3,
+    facing: DVec3,
+    up: DVec3,
+) -> DVec3 {
+    let horizontal = |v: DVec3| v - up * v.dot(up);
+    let out = horizontal(at).normalize_or_zero();
+    let vh = horizontal(vel);
+    let moving = horizontal(vel_mean).length() >= MOVING_SPEED;
+    if !moving || out == DVec3::ZERO || facing == DVec3::ZERO {
+        return vel;
+    }
+    if vh.normalize_or_zero().dot(facing) <= AGAINST_COS {
+        return vel;
+    }
+    let radial = vh.length() * facing.dot(out);
+    vel + out * (radial - vh.dot(out))
+}
+
+/// `radial_from_facing` for a skeleton at `q`: the floor's up and facing
+/// from the skeleton.
+pub fn radial_velocity(skel: &Skeleton, q: &[f64; NUM_DOFS], vel: DVec3, vel_mean: DVec3) -> DVec3 {
+    let at = DVec3::new(q[dof::TX], q[dof::TY], q[dof::TZ]);
+    radial_from_facing(vel, vel_mean, at, facing(skel, q), up(skel))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::BodyDims;
+    use crate::coco;
+
+    const UP: DVec3 = DVec3::NEG_Y;
+
+    #[test]
+    fn a_skeleton_faces_where_its_nose_points() {
+        let skel = Skeleton::new(BodyDims::from_stature(1.75));
+        let mut pose = Default::default();
+        for yaw in [0.0, 0.7, 1.6, -2.0, 3.0] {
+            let mut q = [0.0; NUM_DOFS];
+            q[dof::YAW] = yaw;
+            q[dof::TZ] = 5.0;
+            skel.forward(&q, &mut pose);
+            let neck = (skel.site(&pose, coco::LEFT_SHOULDER)
+                + skel.site(&pose, coco::RIGHT_SHOULDER))
+                * 0.5;
+            let nose = skel.site(&pose, coco::NOSE) - neck;
+            let nose = (nose - UP * nose.dot(UP)).normalize();
+            let f = facing(&skel, &q);
+            assert!(f.dot(nose) > 0.95, "yaw {yaw}: facing {f}, nose {nose}");
+            assert!(f.dot(UP).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_runner_turned_towards_the_camera_is_given_their_speed_towards_it() {
+        let at = DVec3::new(1.0, 0.0, 8.0);
+        let out = DVec3::new(1.0, 0.0, 8.0).normalize();
+        let across = DVec3::new(8.0, 0.0, -1.0).normalize();
+        // Running across at 4 m/s, now turned half towards the camera.
+        let vel = across * 4.0;
+        let facing = (across - out).normalize();
+        let v = radial_from_facing(vel, vel, at, facing, UP);
+        assert!((v.dot(out) + 4.0 * 0.5f64.sqrt()).abs() < 1e-9, "{v}");
+        assert!((v.dot(across) - 4.0).abs() < 1e-9, "across kept: {v}");
+        // Facing it straight on while still running across: all of the
+        // speed is radial, the lateral part stays what the image measured.
+        let v = radial_from_facing(vel, vel, at, -out, UP);
+        assert!((v.dot(out) + 4.0).abs() < 1e-9, "{v}");
+        assert!((v.dot(across) - 4.0).abs() < 1e-9, "{v}");
+        // The vertical part is kept.
+        let v = radial_from_facing(vel + UP * 0.5, vel, at, facing, UP);
+        assert!((v.dot(UP) - 0.5).abs() < 1e-9, "{v}");
+    }
+
+    #[test]
+    fn slow_or_backward_movers_keep_their_velocity() {
+        let at = DVec3::new(0.0, 0.0, 5.0);
+        let out = DVec3::Z;
+        // A walker's stride jitter, mean speed below MOVING_SPEED.
+        let vel = DVec3::new(2.0, 0.0, 0.5);
+        let slow = DVec3::new(MOVING_SPEED * 0.9, 0.0, 0.0);
+        assert_eq!(radial_from_facing(vel, slow, at, -out, UP), vel);
+        // Backing away from the camera while facing it.
+        let back = out * 2.0;
+        assert_eq!(radial_from_facing(back, back, at, -out, UP), back);
+        // Without a facing (degenerate), nothing changes.
+        assert_eq!(radial_from_facing(vel, vel, at, DVec3::ZERO, UP), vel);
+    }
+}
