@@ -21,9 +21,15 @@ use glam::{DMat3, DVec3};
 pub const MOVING_SPEED: f64 = 1.5;
 
 /// A velocity whose direction lies further from the facing than this
-/// (cosine; 120 degrees) is kept as it is: someone moving backwards, or a
-/// fit facing the wrong way.
-const AGAINST_COS: f64 = -0.5;
+/// (cosine; about 45 degrees) is kept as it is: someone sidestepping or
+/// moving backwards, or a fit facing the wrong way. At 120 degrees (-0.5)
+/// a person facing the camera and sidestepping at 2 m/s was drawn towards
+/// it, their range 0.32 m off at 6 m (0.045 without the rule), and 0.17 m
+/// moving diagonally towards it (0.068; `tracker_tests.rs`'
+/// `a_person_moving_aside_from_their_facing_keeps_their_range`). The
+/// runners' roots (48 tuning seeds, as in `radial_from_facing`): 6.22 %
+/// at 120 degrees, 6.34 % at 60, 6.52 % at this.
+const ALONG_COS: f64 = 0.7;
 
 /// The horizontal direction a skeleton at `q` faces, camera frame (at
 /// yaw 0 the body faces the camera; the yaw turns it about the body's
@@ -43,14 +49,16 @@ fn up(skel: &Skeleton) -> DVec3 {
 /// (`facing()`), whose mean velocity is `vel_mean`, with its radial part
 /// (horizontal, along the line of sight) set to its horizontal speed along
 /// its facing; `vel` unchanged for a person slower than MOVING_SPEED or
-/// moving against their facing. `up` is the floor's up.
+/// moving off their facing (ALONG_COS). `up` is the floor's up.
 ///
 /// Chosen on the tuning part (48 street and kiosk seeds, `fit`/`eval` per
 /// seed: runners' root error, street count / switches / duplicates, kiosk
 /// the same): without 7.19 %, 0.951 / 93 / 93, 0.975 / 2 / 2; the radial
 /// part set (this; the tracker then caps it at MAX_RADIAL_SPEED as every
-/// prediction) 6.22 %, 0.950 / 96 / 87, the kiosk identical (uncapped
-/// 6.16 %, 0.951 / 94 / 91); moved a third of the way to it per frame
+/// prediction) 6.52 %, 0.951 / 97 / 87, the kiosk identical. The variants,
+/// all measured with the gate at 120 degrees instead of ALONG_COS's 45:
+/// this rule 6.22 %, 0.950 / 96 / 87 (uncapped 6.16 %, 0.951 / 94 / 91);
+/// moved a third of the way to it per frame
 /// 6.50 %, 0.951 / 92 / 95; for tracks partly behind someone nearer too
 /// 5.91 %, but street duplicates 132, for those of them seen from 6
 /// keypoints 5.87 % and 107 (their velocity decays on purpose,
@@ -73,7 +81,7 @@ pub fn radial_from_facing(
     if !moving || out == DVec3::ZERO || facing == DVec3::ZERO {
         return vel;
     }
-    if vh.normalize_or_zero().dot(facing) <= AGAINST_COS {
+    if vh.normalize_or_zero().dot(facing) < ALONG_COS {
         return vel;
     }
     let radial = vh.length() * facing.dot(out);
@@ -120,30 +128,38 @@ mod tests {
         let at = DVec3::new(1.0, 0.0, 8.0);
         let out = DVec3::new(1.0, 0.0, 8.0).normalize();
         let across = DVec3::new(8.0, 0.0, -1.0).normalize();
-        // Running across at 4 m/s, now turned half towards the camera.
+        // Running across at 4 m/s, now turned 40 degrees towards the camera.
         let vel = across * 4.0;
-        let facing = (across - out).normalize();
+        let turn = 40f64.to_radians();
+        let facing = across * turn.cos() - out * turn.sin();
         let v = radial_from_facing(vel, vel, at, facing, UP);
-        assert!((v.dot(out) + 4.0 * 0.5f64.sqrt()).abs() < 1e-9, "{v}");
+        assert!((v.dot(out) + 4.0 * turn.sin()).abs() < 1e-9, "{v}");
         assert!((v.dot(across) - 4.0).abs() < 1e-9, "across kept: {v}");
-        // Facing it straight on while still running across: all of the
-        // speed is radial, the lateral part stays what the image measured.
-        let v = radial_from_facing(vel, vel, at, -out, UP);
-        assert!((v.dot(out) + 4.0).abs() < 1e-9, "{v}");
-        assert!((v.dot(across) - 4.0).abs() < 1e-9, "{v}");
+        // Facing it straight on while still moving across: a sidestep
+        // (90 degrees off the facing), kept.
+        assert_eq!(radial_from_facing(vel, vel, at, -out, UP), vel);
         // The vertical part is kept.
         let v = radial_from_facing(vel + UP * 0.5, vel, at, facing, UP);
         assert!((v.dot(UP) - 0.5).abs() < 1e-9, "{v}");
     }
 
     #[test]
-    fn slow_or_backward_movers_keep_their_velocity() {
+    fn slow_sidestepping_or_backward_movers_keep_their_velocity() {
         let at = DVec3::new(0.0, 0.0, 5.0);
         let out = DVec3::Z;
-        // A walker's stride jitter, mean speed below MOVING_SPEED.
-        let vel = DVec3::new(2.0, 0.0, 0.5);
-        let slow = DVec3::new(MOVING_SPEED * 0.9, 0.0, 0.0);
-        assert_eq!(radial_from_facing(vel, slow, at, -out, UP), vel);
+        // Coming on along the facing: at a mean speed of MOVING_SPEED the
+        // radial part is set, below it (a stride's jitter) it is kept.
+        let vel = DVec3::new(1.0, 0.0, -1.8);
+        let mean = |s: f64| DVec3::new(s, 0.0, 0.0);
+        let set = radial_from_facing(vel, mean(MOVING_SPEED), at, -out, UP);
+        assert!((set.z + vel.length()).abs() < 1e-9, "{set}");
+        assert_eq!(
+            radial_from_facing(vel, mean(MOVING_SPEED * 0.9), at, -out, UP),
+            vel
+        );
+        // Sidestepping while facing the camera.
+        let aside = DVec3::new(2.0, 0.0, 0.0);
+        assert_eq!(radial_from_facing(aside, aside, at, -out, UP), aside);
         // Backing away from the camera while facing it.
         let back = out * 2.0;
         assert_eq!(radial_from_facing(back, back, at, -out, UP), back);

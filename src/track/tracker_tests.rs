@@ -424,12 +424,13 @@ fn a_runner_partly_behind_someone_keeps_up_in_depth() {
 /// in the clear, was fitted in depth where their prediction took them,
 /// at the speed they had run across the view, and trailed the truth
 /// (their root 8.25 % of depth off). Moving where they face
-/// (`heading`), their radial velocity turns with them: 3.56 %.
+/// (`heading`), their radial velocity turns with them: 5.27 % (3.56 with
+/// the rule's gate at 120 degrees off the facing instead of 45).
 #[test]
 fn a_runner_turning_towards_the_camera_is_followed_in_depth() {
     let (r, _) = run(Scenario::Street(Part::Tune), 26, "");
     let runner = (r.per_motion.iter()).find(|m| m.motion == "run").unwrap();
-    assert!(runner.root_err_pct < 5.0, "{r}");
+    assert!(runner.root_err_pct < 6.5, "{r}");
 }
 
 /// Moves seed 4 (tuning part): the squatter at 5.9 m behind the sitter
@@ -779,4 +780,45 @@ fn a_player_tracked_in_their_depth_mirror_turns_back_by_their_face() {
         .unwrap();
     assert!(player.mpjpe_mm < 185.0, "{r}");
     assert!(r.duplicates <= 4 && r.id_switches <= 6, "{r}");
+}
+
+/// A person facing the camera who moves at 2 m/s from 6 m away, not
+/// where they face: straight across (90 degrees from their facing) and
+/// diagonally towards the camera (60 degrees). `heading` must leave them
+/// alone: with its gate at 120 degrees instead of 45 the fit was drawn
+/// 0.32 and 0.17 m off in range (0.045 and 0.068 m without the rule, as
+/// now).
+#[test]
+fn a_person_moving_aside_from_their_facing_keeps_their_range() {
+    let skel = Skeleton::new(BodyDims::from_stature(1.7));
+    for deg in [90.0f64, 120.0] {
+        // Motion direction (x, z): 90 degrees is +x, 120 turns it
+        // towards the camera.
+        let (sin, cos) = deg.to_radians().sin_cos();
+        let at = |f: usize| {
+            let d = 2.0 * REF_DT * f as f64;
+            DVec3::new(-2.0 + d * sin, 0.0, 6.0 + d * cos)
+        };
+        let mut feed = Feed::new();
+        let mut worst: f64 = 0.0;
+        for f in 0..70 {
+            let p = at(f);
+            let mut q = fit::Posture::Standing.pose();
+            (q[dof::TX], q[dof::TZ]) = (p.x, p.z);
+            let obs = Observation::perfect(&skel, &feed.cam, &q, 0.9);
+            let det = DetPerson {
+                score: 0.9,
+                keypoints: std::array::from_fn(|k| {
+                    let u = feed.cam.distort(obs.uv[k]);
+                    [u.x, u.y, 0.9]
+                }),
+            };
+            feed.frame(&[det]);
+            let t = feed.live();
+            let fitted = DVec3::new(t.q[dof::TX], t.q[dof::TY], t.q[dof::TZ]);
+            let range = |v: DVec3| v.with_y(0.0).length();
+            worst = worst.max((range(fitted) - range(p)).abs());
+        }
+        assert!(worst < 0.1, "{deg} degrees: range off by {worst} m");
+    }
 }
