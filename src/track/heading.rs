@@ -8,8 +8,9 @@
 //! mean velocity, so a fit's jitter or a turn on the spot does not count)
 //! has the radial part of its velocity set to its speed along its facing.
 //! Across the line of sight the image measures the velocity well and it is
-//! kept. Someone moving against their facing (backing away, or a fit turned
-//! the wrong way round) keeps their velocity.
+//! kept. Someone moving more than about 45 degrees off their facing
+//! (sidestepping, backing away, or a fit turned the wrong way round) keeps
+//! their velocity.
 
 use crate::body::skeleton::dof;
 use crate::body::{Skeleton, NUM_DOFS};
@@ -58,10 +59,10 @@ fn up(skel: &Skeleton) -> DVec3 {
 /// prediction) 6.52 %, 0.951 / 97 / 87, the kiosk identical. The variants,
 /// all measured with the gate at 120 degrees instead of ALONG_COS's 45:
 /// this rule 6.22 %, 0.950 / 96 / 87 (uncapped 6.16 %, 0.951 / 94 / 91);
-/// moved a third of the way to it per frame
-/// 6.50 %, 0.951 / 92 / 95; for tracks partly behind someone nearer too
-/// 5.91 %, but street duplicates 132, for those of them seen from 6
-/// keypoints 5.87 % and 107 (their velocity decays on purpose,
+/// moved a third of the way to it per frame 6.50 %, 0.951 / 92 / 95; for
+/// tracks partly behind someone nearer too 5.91 %, but street duplicates
+/// 132, for those of them seen from 6 keypoints 5.87 % and 107, from 10
+/// 6.14 % and 88 (their velocity decays on purpose,
 /// `OVERLAPPED_VELOCITY_KEEP`); the whole horizontal velocity turned to
 /// the facing, a third of the way per frame, 5.99 % with the overlapped,
 /// duplicates 130, without them 6.55 % and 103; gated on the smoothed

@@ -556,11 +556,17 @@ fn run_at(
 /// (`yaw` 0) or turned about (`PI`), as a detector sees them; `swap`
 /// swaps left and right, as a detector sometimes does.
 fn standing(cam: &Camera, yaw: f64, swap: bool) -> DetPerson {
-    let skel = Skeleton::new(BodyDims::from_stature(1.7));
     let mut q = fit::Posture::Standing.pose();
     q[dof::TZ] = 5.0;
     q[dof::YAW] = yaw;
-    let obs = Observation::perfect(&skel, cam, &q, 0.9);
+    detected(cam, &q, swap)
+}
+
+/// A 1.7 m person at `q` as a detector sees them (every keypoint scored
+/// 0.9, raw pixels), left and right swapped if `swap`.
+fn detected(cam: &Camera, q: &[f64; NUM_DOFS], swap: bool) -> DetPerson {
+    let skel = Skeleton::new(BodyDims::from_stature(1.7));
+    let obs = Observation::perfect(&skel, cam, q, 0.9);
     let at = |k: usize| {
         let p = cam.distort(obs.uv[k]);
         [p.x, p.y, 0.9]
@@ -790,7 +796,6 @@ fn a_player_tracked_in_their_depth_mirror_turns_back_by_their_face() {
 /// now).
 #[test]
 fn a_person_moving_aside_from_their_facing_keeps_their_range() {
-    let skel = Skeleton::new(BodyDims::from_stature(1.7));
     for deg in [90.0f64, 120.0] {
         // Motion direction (x, z): 90 degrees is +x, 120 turns it
         // towards the camera.
@@ -805,14 +810,7 @@ fn a_person_moving_aside_from_their_facing_keeps_their_range() {
             let p = at(f);
             let mut q = fit::Posture::Standing.pose();
             (q[dof::TX], q[dof::TZ]) = (p.x, p.z);
-            let obs = Observation::perfect(&skel, &feed.cam, &q, 0.9);
-            let det = DetPerson {
-                score: 0.9,
-                keypoints: std::array::from_fn(|k| {
-                    let u = feed.cam.distort(obs.uv[k]);
-                    [u.x, u.y, 0.9]
-                }),
-            };
+            let det = detected(&feed.cam, &q, false);
             feed.frame(&[det]);
             let t = feed.live();
             let fitted = DVec3::new(t.q[dof::TX], t.q[dof::TY], t.q[dof::TZ]);
