@@ -36,14 +36,18 @@ const ALONG_COS: f64 = 0.7;
 /// yaw 0 the body faces the camera; the yaw turns it about the body's
 /// vertical).
 pub fn facing(skel: &Skeleton, q: &[f64; NUM_DOFS]) -> DVec3 {
-    let up = up(skel);
     let f = skel.base * DMat3::from_rotation_y(q[dof::YAW]) * DVec3::NEG_Z;
-    (f - up * f.dot(up)).normalize_or_zero()
+    horizontal(f, up(skel)).normalize_or_zero()
 }
 
 /// The floor's up (the body's vertical) of `skel`, camera frame.
-fn up(skel: &Skeleton) -> DVec3 {
+pub fn up(skel: &Skeleton) -> DVec3 {
     -(skel.base * DVec3::Y)
+}
+
+/// `v` without its part along `up`.
+fn horizontal(v: DVec3, up: DVec3) -> DVec3 {
+    v - up * v.dot(up)
 }
 
 /// The root velocity `vel` of a person at root `at`, facing `facing`
@@ -75,10 +79,9 @@ pub fn radial_from_facing(
     facing: DVec3,
     up: DVec3,
 ) -> DVec3 {
-    let horizontal = |v: DVec3| v - up * v.dot(up);
-    let out = horizontal(at).normalize_or_zero();
-    let vh = horizontal(vel);
-    let moving = horizontal(vel_mean).length() >= MOVING_SPEED;
+    let out = horizontal(at, up).normalize_or_zero();
+    let vh = horizontal(vel, up);
+    let moving = horizontal(vel_mean, up).length() >= MOVING_SPEED;
     if !moving || out == DVec3::ZERO || facing == DVec3::ZERO {
         return vel;
     }
@@ -87,13 +90,6 @@ pub fn radial_from_facing(
     }
     let radial = vh.length() * facing.dot(out);
     vel + out * (radial - vh.dot(out))
-}
-
-/// `radial_from_facing` for a skeleton at `q`: the floor's up and facing
-/// from the skeleton.
-pub fn radial_velocity(skel: &Skeleton, q: &[f64; NUM_DOFS], vel: DVec3, vel_mean: DVec3) -> DVec3 {
-    let at = DVec3::new(q[dof::TX], q[dof::TY], q[dof::TZ]);
-    radial_from_facing(vel, vel_mean, at, facing(skel, q), up(skel))
 }
 
 #[cfg(test)]

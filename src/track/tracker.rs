@@ -925,7 +925,8 @@ fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
 /// away from the camera at its speed along its facing (`heading`).
 fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
     if t.in_clear {
-        let v = heading::radial_velocity(&t.skel, &t.q, root(&t.vel), t.vel_mean);
+        let (facing, up) = (heading::facing(&t.skel, &t.q), heading::up(&t.skel));
+        let v = heading::radial_from_facing(root(&t.vel), t.vel_mean, root(&t.q), facing, up);
         t.vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
         cap_radial_speed(&mut t.vel, &t.q);
     }

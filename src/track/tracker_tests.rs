@@ -403,7 +403,7 @@ fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
     assert_eq!(r.id_switches, 0, "{r}");
     assert_eq!(r.duplicates, 0, "{r}");
     assert!(r.count_accuracy >= 0.99, "{r}");
-    let dancer = (r.per_motion.iter()).find(|m| m.motion == "dance").unwrap();
+    let dancer = scored(&r, "dance");
     assert!(dancer.root_err_pct < 15.0, "{r}");
 }
 
@@ -416,7 +416,7 @@ fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
 #[test]
 fn a_runner_partly_behind_someone_keeps_up_in_depth() {
     let (r, _) = run(Scenario::Street(Part::Tune), 2, "");
-    let runner = (r.per_motion.iter()).find(|m| m.motion == "run").unwrap();
+    let runner = scored(&r, "run");
     assert!(runner.root_err_pct < 8.0, "{r}");
 }
 
@@ -429,7 +429,7 @@ fn a_runner_partly_behind_someone_keeps_up_in_depth() {
 #[test]
 fn a_runner_turning_towards_the_camera_is_followed_in_depth() {
     let (r, _) = run(Scenario::Street(Part::Tune), 26, "");
-    let runner = (r.per_motion.iter()).find(|m| m.motion == "run").unwrap();
+    let runner = scored(&r, "run");
     assert!(runner.root_err_pct < 6.5, "{r}");
 }
 
@@ -448,9 +448,7 @@ fn a_squatter_whose_feet_are_hidden_is_not_pulled_nearer() {
     assert_eq!(r.duplicates, 0, "{r}");
     assert_eq!(r.id_switches, 0, "{r}");
     assert!(r.count_accuracy >= 0.99, "{r}");
-    let squat = (r.per_motion.iter())
-        .find(|m| m.motion == "crouch")
-        .unwrap();
+    let squat = scored(&r, "crouch");
     assert!(squat.recall >= 0.99 && squat.root_err_pct < 13.0, "{r}");
 }
 
@@ -504,8 +502,8 @@ fn a_sitter_seen_whole_is_held_seated_by_their_legs() {
     let (auto, _) = run(moves, 1, "");
     let (stand, _) = run(moves, 1, "[fit]\nposture = \"standing\"\n");
     let motion = |r: &crate::sim::Report, m: &str| {
-        let s = r.per_motion.iter().find(|s| s.motion == m);
-        s.map(|s| (s.mpjpe_mm, s.root_err_pct)).unwrap()
+        let s = scored(r, m);
+        (s.mpjpe_mm, s.root_err_pct)
     };
     let (sit, sit0) = (motion(&auto, "sit"), motion(&stand, "sit"));
     assert!(sit.0 < 0.8 * sit0.0 && sit.1 < sit0.1, "{auto}\n{stand}");
@@ -519,6 +517,12 @@ fn a_sitter_seen_whole_is_held_seated_by_their_legs() {
         auto.count_accuracy >= stand.count_accuracy,
         "{auto}\n{stand}"
     );
+}
+
+/// The report's scores of motion class `motion` (which it must hold).
+fn scored<'a>(r: &'a crate::sim::Report, motion: &str) -> &'a crate::sim::eval::MotionScore {
+    let found = r.per_motion.iter().find(|m| m.motion == motion);
+    found.unwrap_or_else(|| panic!("no {motion} in {r}"))
 }
 
 /// [`run`] on kiosk seed `seed` (tuning part).
@@ -725,7 +729,7 @@ fn a_track_matched_swapped_frame_after_frame_turns_about() {
 fn a_runner_turning_about_is_not_tracked_facing_away() {
     let (r, stats) = run(Scenario::Street(Part::Tune), 6, "");
     assert!(stats.turned_about >= 1, "{stats:?}");
-    let runner = (r.per_motion.iter()).find(|m| m.motion == "run").unwrap();
+    let runner = scored(&r, "run");
     assert!(runner.mpjpe_mm < 220.0, "{r}");
     // 2 duplicate person-frames before the scene hid the faces of heads
     // turned away (2026-12-20), 6 since: the runner's tracks leaving and
@@ -781,9 +785,7 @@ fn a_track_in_the_depth_mirror_of_its_person_is_turned_by_the_face() {
 fn a_player_tracked_in_their_depth_mirror_turns_back_by_their_face() {
     let (r, stats) = run(Scenario::Street(Part::Tune), 5, "");
     assert!(stats.unmirrored >= 1, "{stats:?}");
-    let player = (r.per_motion.iter())
-        .find(|m| m.motion == "basketball")
-        .unwrap();
+    let player = scored(&r, "basketball");
     assert!(player.mpjpe_mm < 185.0, "{r}");
     assert!(r.duplicates <= 4 && r.id_switches <= 6, "{r}");
 }
@@ -813,9 +815,8 @@ fn a_person_moving_aside_from_their_facing_keeps_their_range() {
             let det = detected(&feed.cam, &q, false);
             feed.frame(&[det]);
             let t = feed.live();
-            let fitted = DVec3::new(t.q[dof::TX], t.q[dof::TY], t.q[dof::TZ]);
             let range = |v: DVec3| v.with_y(0.0).length();
-            worst = worst.max((range(fitted) - range(p)).abs());
+            worst = worst.max((range(root(&t.q)) - range(p)).abs());
         }
         assert!(worst < 0.1, "{deg} degrees: range off by {worst} m");
     }
