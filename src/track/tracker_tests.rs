@@ -3,7 +3,9 @@
 //! gate, a person hidden behind another and the velocity they coast at, a
 //! drifted track found again, the velocity's decay behind someone, a
 //! squatter's hidden feet, seated occupants' unseen legs, a sitter's seen
-//! ones, a track facing about and one in the depth mirror of its person.
+//! ones, a track facing about and one in the depth mirror of its person,
+//! a runner behind someone and one turning towards the camera followed in
+//! depth, and a person moving aside from their facing.
 
 use super::*;
 use crate::sim::{generate, Part, Scenario};
