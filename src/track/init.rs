@@ -211,6 +211,24 @@ pub fn height_sample(
     Some(BodyDims::stature_from_eye_height(eye_height))
 }
 
+/// The share of `stature` at which the pose `sites` (camera frame) holds
+/// its eyes above the floor under its lower ankle (at `ankle_height`):
+/// about 0.936 standing straight, less when crouched, seated,
+/// bent or sitting down. A shape's ratio, so a skeleton of the wrong
+/// stature tells it as well.
+pub fn eye_share(
+    floor: &Floor,
+    sites: &[DVec3; NUM_KEYPOINTS],
+    ankle_height: f64,
+    stature: f64,
+) -> f64 {
+    let eyes = (sites[coco::LEFT_EYE] + sites[coco::RIGHT_EYE]) / 2.0;
+    let ankle = floor
+        .height_of(sites[coco::LEFT_ANKLE])
+        .min(floor.height_of(sites[coco::RIGHT_ANKLE]));
+    (floor.height_of(eyes) - ankle + ankle_height) / stature
+}
+
 /// The camera-frame point at depth `z` on the ray through `uv` (ideal
 /// pixels), then `drop` metres down the body's vertical.
 fn at_depth(cam: &Camera, skel: &Skeleton, uv: DVec2, z: f64, drop: f64) -> DVec3 {
@@ -405,6 +423,30 @@ mod tests {
             let est = height_sample(&cam, &floor, &obs, skel.dims.ankle_height, [true; 2]).unwrap();
             assert!((est - h).abs() < 0.01, "{h}: {est}");
         }
+    }
+
+    /// `eye_share` of `skel` posed at `q`, read against its own stature.
+    fn share_at(floor: &Floor, skel: &Skeleton, q: &[f64; NUM_DOFS]) -> f64 {
+        let mut pose = crate::body::Pose::default();
+        skel.forward(q, &mut pose);
+        let sites = std::array::from_fn(|k| skel.site(&pose, k));
+        eye_share(floor, &sites, skel.dims.ankle_height, skel.dims.stature)
+    }
+
+    #[test]
+    fn the_eyes_share_of_stature_tells_standing_from_seated() {
+        let (_, floor, skel, _, q) = scene(1.7);
+        let standing = share_at(&floor, &skel, &q);
+        assert!((standing - 0.936).abs() < 0.01, "{standing}");
+        // The seated neutral (hips and knees flexed) at the same root.
+        let mut seated = Posture::Seated.pose();
+        seated[dof::TX..=dof::TZ].copy_from_slice(&q[dof::TX..=dof::TZ]);
+        let sitting = share_at(&floor, &skel, &seated);
+        assert!(sitting < 0.8, "{sitting}");
+        // A shape's ratio: a taller body standing the same way gives it.
+        let (_, floor, tall, _, q) = scene(1.9);
+        let s = share_at(&floor, &tall, &q);
+        assert!((s - standing).abs() < 0.005, "{s} vs {standing}");
     }
 
     #[test]

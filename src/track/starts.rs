@@ -284,9 +284,9 @@ impl Tracker {
         let size = torso * obs.raw_scale();
         // Too soon to tell a foot's contact: either may touch.
         t.feet.update(self.clock, obs, torso);
+        t.posture = self.posture.posture(obs, t.posture);
         refine_height(&self.cam, cfg, t, obs, [true; 2]);
         let placed = Some(anchor).filter(|_| cfg.localize_init);
-        t.posture = self.posture.posture(obs, t.posture);
         let posture = t.posture;
         let q0 = init::initial_pose(&self.cam, &t.skel, obs, placed, posture);
         let prob = Problem {

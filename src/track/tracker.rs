@@ -19,7 +19,7 @@ use super::stance::{self, Feet};
 use crate::body::anthropometry::ADULT_STATURE_SD_M;
 use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
-use crate::camera::Camera;
+use crate::camera::{Camera, Floor};
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
 use crate::fit::{
@@ -97,6 +97,15 @@ const HIDDEN_STILL_SPEED: f64 = 0.2;
 /// duplicates, 26 before), the mean alone (55) and the smoothed velocity
 /// without its depth (20).
 const HIDDEN_VELOCITY_S: f64 = 1.0;
+/// A last fit holding the eyes under this share of stature (standing
+/// straight: 0.936) shows someone not upright, whose eye height is no
+/// height sample (`refine_height`). The fit's own straight-legged walkers
+/// and runners stand at 0.88-0.94. Measured on the tuning part (street and
+/// kiosk 48 seeds, moves 24) at 0.82, 0.86, 0.88, 0.90 and 0.92: at 0.86
+/// the bends' MPJPE 196.6 -> 177.4 mm, jumps' root 5.34 -> 4.46 %, the
+/// sitter's 139.9 -> 134.8 mm, counts, switches and duplicates unchanged;
+/// at 0.90 the sitter's 124.9 but street duplicates 87 -> 113.
+const UPRIGHT_EYE_SHARE: f64 = 0.86;
 /// A standing candidate confirmed with its root this close (m) to the
 /// predicted root of a standing track hidden behind someone else is that
 /// track's person, come out from behind them where the prediction did not
@@ -794,7 +803,12 @@ fn set_stature(t: &mut Track, cam: &Camera, h: f64) {
     t.height_m = h;
 }
 
-/// Adds this frame's height sample while the estimate is not frozen.
+/// Adds this frame's height sample while the estimate is not frozen. The
+/// sample takes the eyes for standing straight: a person whose last fit
+/// held them clearly lower (under UPRIGHT_EYE_SHARE of stature: seated,
+/// crouched, bent, sitting down) or who is seen seated gives no sample,
+/// and the frame does not count towards the freeze, so a person first seen
+/// seated is measured once they stand.
 fn refine_height(
     cam: &Camera,
     cfg: &TrackingConfig,
@@ -802,7 +816,13 @@ fn refine_height(
     obs: &Observation,
     touch: [bool; 2],
 ) {
-    if !cfg.personalize_skeleton || t.height.is_frozen() {
+    if !cfg.personalize_skeleton || t.height.is_frozen() || t.posture == Posture::Seated {
+        return;
+    }
+    let low = |f: &Floor| {
+        init::eye_share(f, &t.sites, t.skel.dims.ankle_height, t.height_m) < UPRIGHT_EYE_SHARE
+    };
+    if t.fitted > 0 && cam.floor.as_ref().is_some_and(low) {
         return;
     }
     let sample = (cam.floor.as_ref())

@@ -5,7 +5,8 @@
 //! squatter's hidden feet, seated occupants' unseen legs, a sitter's seen
 //! ones, a track facing about and one in the depth mirror of its person,
 //! a runner behind someone and one turning towards the camera followed in
-//! depth, and a person moving aside from their facing.
+//! depth, a person moving aside from their facing, and a person first
+//! seen sitting down measured standing.
 
 use super::*;
 use crate::sim::{generate, Part, Scenario};
@@ -452,6 +453,19 @@ fn a_squatter_whose_feet_are_hidden_is_not_pulled_nearer() {
     assert!(r.count_accuracy >= 0.99, "{r}");
     let squat = scored(&r, "crouch");
     assert!(squat.recall >= 0.99 && squat.root_err_pct < 13.0, "{r}");
+}
+
+/// Moves seed 1 (tuning part): the sitter is first seen sitting down, and
+/// each frame's eye height, taken for a standing person's, made them 1.0-1.27
+/// m tall: the stature froze at the 1.40 m clamp (truth 1.525) for the
+/// whole clip (height error 0.125 m). Frames whose last fit holds the
+/// eyes low give no sample and do not count towards the freeze: measured
+/// once they stand, 1.49 m (error over the clip 0.054 m).
+#[test]
+fn a_person_first_seen_sitting_down_is_measured_standing() {
+    let (r, _) = run(Scenario::Moves(Part::Tune), 1, "");
+    let sitter = scored(&r, "sit");
+    assert!(sitter.height_err_m < 0.08, "{}: {r}", sitter.height_err_m);
 }
 
 /// The car's occupants are seen from the chest up, so their legs are
