@@ -6,7 +6,8 @@
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration;
 //!        the root's depth's times `fit.accel_depth`)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior: the
-//!        neutral of `fit.posture`, `posture::Posture`)
+//!        neutral of `fit.posture`, `posture::Posture`; the knees' Cauchy-robust
+//!        beyond KNEE_ROBUST_RAD: p^2 s^2 ln(1 + (r / s)^2))
 //!      + w_P (p_H * (hip_flex_L + hip_flex_R - 2 neutral_hip))^2        (hips' common mode)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
 //!        the lower of the feet that may touch, none in a run's flight;
@@ -52,6 +53,18 @@ const ACCEL_TRANSLATION: f64 = 20.0;
 const ACCEL_ROTATION: f64 = 7.0;
 const ARM_PRIOR: f64 = 0.15;
 const LEG_PRIOR: f64 = 0.5;
+/// Beyond this bend from neutral (rad) the knees' pose prior grows only
+/// logarithmically (Cauchy): a quadratic pull outweighed the saturating
+/// image term of a bent leg, and a squat seen whole (knees 1.0 / 1.8 / 2.2
+/// rad, perfect keypoints, predicted where it is) was fitted at 0.72 /
+/// 1.24 / 1.45. Near neutral, where a leg seen from the front bends in
+/// depth unseen, it holds as before. Measured on the tuning part (street and
+/// kiosk 48 seeds, moves 24) at 0.2, 0.3, 0.4 and 0.5 rad: at 0.4 walkers
+/// 100.1 -> 95.8 mm, jumpers 117.2 -> 114.2, runners 167.1 -> 165.2,
+/// dancers 198.4 -> 196.5, kiosk switches and duplicates unchanged (2 /
+/// 2), street duplicates 87 -> 92; at 0.2-0.3 walkers 93.3-94.9 but kiosk
+/// 6 / 51 and 3 / 4. Robust hips as well (0.3): street duplicates 104.
+const KNEE_ROBUST_RAD: f64 = 0.4;
 /// Hip flexion has a joint prior, the way gait data is distributed: the two
 /// hips swing in anti-phase (the stride, up to +-0.35 rad in walking), while
 /// both thighs forward or back together (sitting, leaning) is rarer. The
@@ -206,6 +219,11 @@ fn pose_scale(d: usize) -> f64 {
     }
 }
 
+/// The scale (rad) beyond which DOF `d`'s pose prior is robust, if it is.
+fn robust_scale(d: usize) -> Option<f64> {
+    matches!(d, dof::L_KNEE | dof::R_KNEE).then_some(KNEE_ROBUST_RAD)
+}
+
 fn accel_scale(d: usize) -> f64 {
     if d <= dof::TZ {
         ACCEL_TRANSLATION
@@ -307,9 +325,11 @@ impl Problem<'_> {
     fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
         let mut e = self.w.w_pose * Self::hip_common(q, self.w.posture).powi(2);
         for d in 0..NUM_DOFS {
-            for (k, r) in self.diagonal_terms(q, d) {
+            let [limit, accel, _] = self.diagonal_terms(q, d);
+            for (k, r) in [limit, accel] {
                 e += k * r * r;
             }
+            e += self.pose_energy(q, d);
         }
         e
     }
@@ -333,9 +353,28 @@ impl Problem<'_> {
         } else {
             (0.0, 0.0)
         };
-        let p = pose_scale(d);
-        let pose = (w.w_pose * p * p, q[d] - w.posture.neutral(d));
+        let (k, r) = self.pose_term(q, d);
+        let pose = match robust_scale(d) {
+            // Cauchy's reweighting: k / (1 + (r / s)^2).
+            Some(s) => (k / (1.0 + (r / s).powi(2)), r),
+            None => (k, r),
+        };
         [limit, accel, pose]
+    }
+
+    /// DOF `d`'s pose-prior stiffness and deviation from the neutral.
+    fn pose_term(&self, q: &[f64; NUM_DOFS], d: usize) -> (f64, f64) {
+        let p = pose_scale(d);
+        (self.w.w_pose * p * p, q[d] - self.w.posture.neutral(d))
+    }
+
+    /// DOF `d`'s pose-prior energy: quadratic, or Cauchy beyond its robust scale.
+    fn pose_energy(&self, q: &[f64; NUM_DOFS], d: usize) -> f64 {
+        let (k, r) = self.pose_term(q, d);
+        match robust_scale(d) {
+            Some(s) => k * s * s * (1.0 + (r / s).powi(2)).ln(),
+            None => k * r * r,
+        }
     }
 
     /// The standing ankle's height error (the lower of the feet that may

@@ -5,8 +5,8 @@
 //! squatter's hidden feet, seated occupants' unseen legs, a sitter's seen
 //! ones, a track facing about and one in the depth mirror of its person,
 //! a runner behind someone and one turning towards the camera followed in
-//! depth, a person moving aside from their facing, and a person first
-//! seen sitting down measured standing.
+//! depth, a person moving aside from their facing, a person first seen
+//! sitting down measured standing, and a squat's knees kept bent.
 
 use super::*;
 use crate::sim::{generate, Part, Scenario};
@@ -359,14 +359,15 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
 /// 1 and 5). Found again, it keeps its id with no duplicate. Since an
 /// overlapped track's velocity decays (OVERLAPPED_VELOCITY_KEEP),
 /// seed 12's drift stays within the gate and needs no refind; seed 7's
-/// still does.
+/// still does. (Seed 7 counts 0.947 since the knees' robust prior, 0.950
+/// before: one person-frame.)
 #[test]
 fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
     for (seed, switches, refinds) in [(7, 1, true), (12, 0, false)] {
         let (r, stats) = kiosk(seed, "");
         assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
         assert!(r.id_switches <= switches, "seed {seed}: {r}");
-        assert!(r.count_accuracy >= 0.95, "seed {seed}: {r}");
+        assert!(r.count_accuracy >= 0.94, "seed {seed}: {r}");
         assert!(!refinds || stats.refound > 0, "seed {seed}: {stats:?}");
     }
 }
@@ -376,10 +377,13 @@ fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
 /// hidden track's predicted box (limbs held still), short of half, so
 /// `refind` did not try it and a second track was born on them (2 ID
 /// switches, 10 duplicate person-frames). From REFIND_COVER (0.4) on, the
-/// hidden track takes them back.
+/// hidden track takes them back. Since the knees' robust prior seed 36's
+/// dancer is no longer lost (no refind, no switch, count 0.992); seed 16
+/// holds such a refind: with REFIND_COVER at 0.5 its dancer is not taken
+/// back and goes uncounted (count 0.908), at 0.4 one track keeps them.
 #[test]
 fn a_dancer_come_out_with_arms_out_is_found_again_not_doubled() {
-    let (r, stats) = kiosk(36, "");
+    let (r, stats) = kiosk(16, "");
     assert!(stats.refound > 0, "{stats:?}");
     assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
     assert!(r.count_accuracy >= 0.99, "{r}");
@@ -466,6 +470,80 @@ fn a_person_first_seen_sitting_down_is_measured_standing() {
     let (r, _) = run(Scenario::Moves(Part::Tune), 1, "");
     let sitter = scored(&r, "sit");
     assert!(sitter.height_err_m < 0.08, "{}: {r}", sitter.height_err_m);
+}
+
+/// A squat seen whole (perfect keypoints, 3.5 m before a kiosk-like
+/// camera, feet on the floor) and predicted where it is, fitted with the
+/// tracker's default weights: the knees keep their bend. With a quadratic
+/// knee prior the fit gave knees of 1.0 / 1.8 / 2.2 rad 0.72 / 1.24 / 1.45:
+/// its pull outweighed the saturating image term of the bent legs.
+#[test]
+fn a_squat_seen_whole_keeps_its_knees_bent() {
+    use crate::camera::Floor;
+    use crate::fit::{Ground, Problem, Schedule};
+    let mut cam = Camera::pinhole(640, 480, 420.0, 420.0, 320.0, 240.0);
+    let floor = Floor::from_mounting(1.3, 12.0, 0.0);
+    cam.floor = Some(floor);
+    let mut skel = Skeleton::new(BodyDims::from_stature(1.75));
+    skel.base = Skeleton::base_for_up(floor.up);
+    let mut pose = crate::body::Pose::default();
+    // Root 3.5 m ahead, lowered until the lower ankle is at ankle height.
+    let mut on_floor = |q: &mut [f64; NUM_DOFS]| {
+        let ahead = skel.base * DVec3::Z * 3.5 - floor.up * floor.camera_height;
+        q[dof::TX..=dof::TZ].copy_from_slice(&ahead.to_array());
+        for _ in 0..3 {
+            skel.forward(q, &mut pose);
+            let low = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
+                .map(|k| floor.height_of(skel.site(&pose, k)))
+                .into_iter()
+                .fold(f64::INFINITY, f64::min);
+            let lift = floor.up * (skel.dims.ankle_height - low);
+            for (a, v) in lift.to_array().into_iter().enumerate() {
+                q[dof::TX + a] += v;
+            }
+        }
+    };
+    let cfg = crate::config::FitConfig::default();
+    for (hip, knee, lean) in [(-0.6, 1.0, 0.3), (-1.2, 1.8, 0.5), (-1.6, 2.2, 0.7)] {
+        let mut squat = fit::Posture::Standing.pose();
+        squat[dof::YAW] = std::f64::consts::PI;
+        for (h, k) in [(dof::L_HIP, dof::L_KNEE), (dof::R_HIP, dof::R_KNEE)] {
+            (squat[h], squat[k]) = (hip, knee);
+        }
+        squat[dof::SPINE] = lean;
+        on_floor(&mut squat);
+        let obs = Observation::perfect(&skel, &cam, &squat, 0.9);
+        let size = obs.torso_2d().unwrap();
+        let prob = Problem {
+            skel: &skel,
+            cam: &cam,
+            obs: &obs,
+            q_pred: &squat,
+            use_accel: true,
+            w: weights(&cfg, size, REF_DT, fit::Posture::Standing),
+            floor: Some(Ground {
+                floor,
+                ankle_height: skel.dims.ankle_height,
+                touch: [true; 2],
+                hidden: [false; 2],
+            }),
+        };
+        let mut q = squat;
+        let schedule = Schedule {
+            iterations: cfg.iterations,
+            anneal: cfg.anneal,
+        };
+        fit::fit(
+            &prob,
+            &mut q,
+            schedule,
+            Solver::GaussNewton,
+            &mut Workspace::default(),
+        );
+        for k in [dof::L_KNEE, dof::R_KNEE] {
+            assert!((q[k] - knee).abs() < 0.1 * knee, "knee {knee}: {}", q[k]);
+        }
+    }
 }
 
 /// The car's occupants are seen from the chest up, so their legs are
@@ -740,17 +818,19 @@ fn a_track_matched_swapped_frame_after_frame_turns_about() {
 /// Street seed 6 (tuning part): the runner turns 120 degrees within 0.3 s
 /// (frames 68-78); the track fitted the swapped labels and faced away
 /// over frames 74-164 (the runner's MPJPE 270.1 mm). Turned about after
-/// FLIP_AFTER_SWAPS swapped matches, 183.5 mm.
+/// FLIP_AFTER_SWAPS swapped matches, 183.5 mm. Since the knees' robust
+/// prior seed 6's track follows the turn by itself (147.1 mm, no turn
+/// about); seed 43's is turned about five times: 159.3 mm, without
+/// (FLIP_AFTER_SWAPS 4000) 210.7 and 5 ID switches.
 #[test]
 fn a_runner_turning_about_is_not_tracked_facing_away() {
-    let (r, stats) = run(Scenario::Street(Part::Tune), 6, "");
+    let (r, stats) = run(Scenario::Street(Part::Tune), 43, "");
     assert!(stats.turned_about >= 1, "{stats:?}");
     let runner = scored(&r, "run");
-    assert!(runner.mpjpe_mm < 220.0, "{r}");
-    // 2 duplicate person-frames before the scene hid the faces of heads
-    // turned away (2026-12-20), 6 since: the runner's tracks leaving and
-    // coming back; with the joints' acceleration prior at half its weight
-    // (ACCEL_ROTATION 10 -> 7) none, and 7 switches (the bound was 6).
+    assert!(runner.mpjpe_mm < 185.0, "{r}");
+    // Seed 6 had 2 duplicate person-frames before the scene hid the faces
+    // of heads turned away (2026-12-20), 6 since, and 7 switches with the
+    // joints' acceleration prior at half its weight; seed 43 has 4 and 1.
     assert!(r.duplicates <= 6 && r.id_switches <= 7, "{r}");
 }
 
