@@ -69,17 +69,7 @@ fn accel_depth_lets_the_image_pull_a_wrong_depth_back() {
             floor: None,
         };
         let mut q = q_pred;
-        let schedule = Schedule {
-            iterations: f.iterations,
-            anneal: f.anneal,
-        };
-        fit::fit(
-            &prob,
-            &mut q,
-            schedule,
-            Solver::GaussNewton,
-            &mut Workspace::default(),
-        );
+        fit_by(&prob, &f, &mut q);
         (q_pred[dof::TZ] - q[dof::TZ]) / 0.4
     };
     let (firm, loose) = (back(1.0), back(0.12));
@@ -480,7 +470,7 @@ fn a_person_first_seen_sitting_down_is_measured_standing() {
 #[test]
 fn a_squat_seen_whole_keeps_its_knees_bent() {
     use crate::camera::Floor;
-    use crate::fit::{Ground, Problem, Schedule};
+    use crate::fit::Ground;
     let mut cam = Camera::pinhole(640, 480, 420.0, 420.0, 320.0, 240.0);
     let floor = Floor::from_mounting(1.3, 12.0, 0.0);
     cam.floor = Some(floor);
@@ -503,7 +493,7 @@ fn a_squat_seen_whole_keeps_its_knees_bent() {
             }
         }
     };
-    let cfg = crate::config::FitConfig::default();
+    let cfg = FitConfig::default();
     for (hip, knee, lean) in [(-0.6, 1.0, 0.3), (-1.2, 1.8, 0.5), (-1.6, 2.2, 0.7)] {
         let mut squat = fit::Posture::Standing.pose();
         squat[dof::YAW] = std::f64::consts::PI;
@@ -529,17 +519,7 @@ fn a_squat_seen_whole_keeps_its_knees_bent() {
             }),
         };
         let mut q = squat;
-        let schedule = Schedule {
-            iterations: cfg.iterations,
-            anneal: cfg.anneal,
-        };
-        fit::fit(
-            &prob,
-            &mut q,
-            schedule,
-            Solver::GaussNewton,
-            &mut Workspace::default(),
-        );
+        fit_by(&prob, &cfg, &mut q);
         for k in [dof::L_KNEE, dof::R_KNEE] {
             assert!((q[k] - knee).abs() < 0.1 * knee, "knee {knee}: {}", q[k]);
         }
@@ -610,6 +590,22 @@ fn a_sitter_seen_whole_is_held_seated_by_their_legs() {
     assert!(
         auto.count_accuracy >= stand.count_accuracy,
         "{auto}\n{stand}"
+    );
+}
+
+/// Fits `q` from where it is, as the tracker does with config `f` (its
+/// iterations and annealing, Gauss-Newton).
+fn fit_by(prob: &Problem, f: &FitConfig, q: &mut [f64; NUM_DOFS]) {
+    let schedule = Schedule {
+        iterations: f.iterations,
+        anneal: f.anneal,
+    };
+    fit::fit(
+        prob,
+        q,
+        schedule,
+        Solver::GaussNewton,
+        &mut Workspace::default(),
     );
 }
 
