@@ -216,7 +216,8 @@ pub struct TrackingConfig {
     pub max_persons: usize,
     /// Association gate: mean keypoint distance divided by the person's size.
     pub gate: f64,
-    /// Frames over which a track's height is refined before it is frozen.
+    /// Upright frames over which a track's height is refined before it is
+    /// frozen (seated, crouched or bent frames do not count).
     pub height_frames: u32,
     pub default_height_m: f64,
     pub min_height_m: f64,
