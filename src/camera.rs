@@ -7,6 +7,7 @@
 //! what the distorted lens image shows (detector keypoints are raw). Distortion
 //! is applied to normalised coordinates `((u - cx) / fx, (v - cy) / fy)`.
 
+use crate::coco;
 use crate::config::CameraConfig;
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
@@ -304,6 +305,12 @@ impl Floor {
     /// Signed height of a camera-frame point above the floor.
     pub fn height_of(&self, p: DVec3) -> f64 {
         self.up.dot(p) + self.camera_height
+    }
+
+    /// Height above the floor of the lower ankle of COCO-17 `sites`.
+    pub fn lower_ankle_height(&self, sites: &[DVec3; coco::NUM_KEYPOINTS]) -> f64 {
+        let ankle = |k: usize| self.height_of(sites[k]);
+        ankle(coco::LEFT_ANKLE).min(ankle(coco::RIGHT_ANKLE))
     }
 
     /// The point `t * ray`, `t > 0`, at the given height; None if the ray is

@@ -327,11 +327,7 @@ mod tests {
         let ankle = BodyDims::from_stature(1.7).ankle_height;
         let lowest = (0..80)
             .filter_map(|k| p.sites(&floor, 1.0 + k as f64 / 30.0))
-            .map(|s| {
-                floor
-                    .height_of(s[coco::LEFT_ANKLE])
-                    .min(floor.height_of(s[coco::RIGHT_ANKLE]))
-            })
+            .map(|s| floor.lower_ankle_height(&s))
             .fold(9.0, f64::min);
         assert!((lowest - ankle).abs() < 1e-9, "{lowest}");
         assert!(floor.height_of(s[coco::NOSE]) > 1.4);

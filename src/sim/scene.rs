@@ -132,10 +132,7 @@ pub fn place(skel: &Skeleton, floor: &Floor, at: DVec2, q: &[f64; NUM_DOFS]) -> 
     let mut pose = Pose::default();
     skel.forward(&q, &mut pose);
     let sites: [DVec3; K] = std::array::from_fn(|k| skel.site(&pose, k));
-    let low = floor
-        .height_of(sites[coco::LEFT_ANKLE])
-        .min(floor.height_of(sites[coco::RIGHT_ANKLE]));
-    let lift = floor.up * (skel.dims.ankle_height - low);
+    let lift = floor.up * (skel.dims.ankle_height - floor.lower_ankle_height(&sites));
     sites.map(|p| p + lift)
 }
 

@@ -223,10 +223,7 @@ pub fn eye_share(
     stature: f64,
 ) -> f64 {
     let eyes = (sites[coco::LEFT_EYE] + sites[coco::RIGHT_EYE]) / 2.0;
-    let ankle = floor
-        .height_of(sites[coco::LEFT_ANKLE])
-        .min(floor.height_of(sites[coco::RIGHT_ANKLE]));
-    (floor.height_of(eyes) - ankle + ankle_height) / stature
+    (floor.height_of(eyes) - floor.lower_ankle_height(sites) + ankle_height) / stature
 }
 
 /// The camera-frame point at depth `z` on the ray through `uv` (ideal

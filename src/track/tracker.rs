@@ -819,14 +819,15 @@ fn refine_height(
     if !cfg.personalize_skeleton || t.height.is_frozen() || t.posture == Posture::Seated {
         return;
     }
+    let floor = cam.floor.as_ref();
     let low = |f: &Floor| {
         init::eye_share(f, &t.sites, t.skel.dims.ankle_height, t.height_m) < UPRIGHT_EYE_SHARE
     };
-    if t.fitted > 0 && cam.floor.as_ref().is_some_and(low) {
+    if t.fitted > 0 && floor.is_some_and(low) {
         return;
     }
-    let sample = (cam.floor.as_ref())
-        .and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch));
+    let sample =
+        floor.and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch));
     t.height.add(sample);
     let (stature, sd) = t.height.measure(cfg.min_height_m, cfg.max_height_m);
     t.height_sd_m = sd;

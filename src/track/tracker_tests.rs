@@ -477,21 +477,14 @@ fn a_squat_seen_whole_keeps_its_knees_bent() {
     let mut skel = Skeleton::new(BodyDims::from_stature(1.75));
     skel.base = Skeleton::base_for_up(floor.up);
     let mut pose = crate::body::Pose::default();
-    // Root 3.5 m ahead, lowered until the lower ankle is at ankle height.
+    // Root 3.5 m ahead, moved up or down the floor's normal until the
+    // lower ankle is at ankle height (a translation: once is exact).
     let mut on_floor = |q: &mut [f64; NUM_DOFS]| {
         let ahead = skel.base * DVec3::Z * 3.5 - floor.up * floor.camera_height;
-        q[dof::TX..=dof::TZ].copy_from_slice(&ahead.to_array());
-        for _ in 0..3 {
-            skel.forward(q, &mut pose);
-            let low = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
-                .map(|k| floor.height_of(skel.site(&pose, k)))
-                .into_iter()
-                .fold(f64::INFINITY, f64::min);
-            let lift = floor.up * (skel.dims.ankle_height - low);
-            for (a, v) in lift.to_array().into_iter().enumerate() {
-                q[dof::TX + a] += v;
-            }
-        }
+        skel.forward(q, &mut pose);
+        let sites = std::array::from_fn(|k| skel.site(&pose, k) - root(q) + ahead);
+        let lift = floor.up * (skel.dims.ankle_height - floor.lower_ankle_height(&sites));
+        q[dof::TX..=dof::TZ].copy_from_slice(&(ahead + lift).to_array());
     };
     let cfg = FitConfig::default();
     for (hip, knee, lean) in [(-0.6, 1.0, 0.3), (-1.2, 1.8, 0.5), (-1.6, 2.2, 0.7)] {
