@@ -6,9 +6,11 @@
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration;
 //!        the root's depth's times `fit.accel_depth`)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior: the
-//!        neutral of `fit.posture`, `posture::Posture`; the knees' Cauchy-robust
-//!        beyond KNEE_ROBUST_RAD: p^2 s^2 ln(1 + (r / s)^2))
-//!      + w_P (p_H * (hip_flex_L + hip_flex_R - 2 neutral_hip))^2        (hips' common mode)
+//!        neutral of `fit.posture`, `posture::Posture`; the knees', the pelvis's
+//!        pitch and the spine's flexion Cauchy-robust beyond their scale s
+//!        (`robust_scale`): p^2 s^2 ln(1 + (r / s)^2))
+//!      + w_P (p_H * (hip_flex_L + hip_flex_R - 2 neutral_hip))^2        (hips' common mode;
+//!        Cauchy-robust beyond HIP_COMMON_ROBUST_RAD)
 //!      + w_F (s_F * (height(lower ankle) - ankle height))^2             (floor contact;
 //!        the lower of the feet that may touch, none in a run's flight;
 //!        Welsch-robust at HIDDEN_FLOOR_M for a foot out of view)
@@ -65,6 +67,30 @@ const LEG_PRIOR: f64 = 0.5;
 /// 2), street duplicates 87 -> 92; at 0.2-0.3 walkers 93.3-94.9 but kiosk
 /// 6 / 51 and 3 / 4. Robust hips as well (0.3): street duplicates 104.
 const KNEE_ROBUST_RAD: f64 = 0.4;
+/// Beyond this lean or forward bend from neutral (rad) the trunk's pose
+/// prior (the pelvis's pitch and the spine's flexion) grows only
+/// logarithmically, as the knees' does: a person bending to lift, a
+/// squatter or a sitter leans 0.5-1.2 rad, and facing the camera the lean
+/// shows only as a shorter 2D torso, which the quadratic pull of an upright
+/// trunk explained by distance. Small leans (a walker's, a runner's) are
+/// held as before, which a trunk softened throughout was not (at a third
+/// of its stiffness, stop 38: bend 161 mm but street duplicates 92 ->
+/// 110, kiosk 2 -> 25). Measured on the tuning part (street and kiosk 48
+/// seeds, moves 24) at 0.25, 0.3, 0.4 and 0.5 rad: at 0.3 kiosk bend 178.2
+/// -> 154.4 mm, crouch 213.0 -> 208.7, sit 135.0 -> 127.7, jump 114.2 ->
+/// 113.3, street 0.950 / 97 / 92 -> 0.948 / 97 / 92, kiosk 2 / 2 -> 2 / 1,
+/// moves switches 1 -> 0; at 0.25 bend 155.1, crouch 205.3 but kiosk
+/// switches 3, count 0.976 -> 0.970. The spine's flexion alone: kiosk
+/// duplicates 7; the pitch alone: bend 174.2.
+const TRUNK_ROBUST_RAD: f64 = 0.3;
+/// Beyond this common-mode flexion of the hips (their two deviations from
+/// neutral summed, rad: both thighs 0.9 rad forward) the common mode's
+/// prior is Cauchy: a squat or a sit flexes both hips 1.3-2 rad, which the
+/// quadratic held back. Measured with the trunk's at 0.3 (same seeds) at
+/// 0.8, 1.2, 1.5, 1.8 and 2.4: sit 127.7 -> 126.3 / 118.5 / 120.4 / 121.1
+/// / 123.4 mm, jump 113.3 -> 118.3 / 116.4 / 113.9 / 113.3 / 113.4, kiosk
+/// switches and duplicates 2 / 1 -> 2 / 2, 3 / 2, 2 / 2, 1 / 1, 2 / 2.
+const HIP_COMMON_ROBUST_RAD: f64 = 1.8;
 /// Hip flexion has a joint prior, the way gait data is distributed: the two
 /// hips swing in anti-phase (the stride, up to +-0.35 rad in walking), while
 /// both thighs forward or back together (sitting, leaning) is rarer. The
@@ -221,7 +247,25 @@ fn pose_scale(d: usize) -> f64 {
 
 /// The scale (rad) beyond which DOF `d`'s pose prior is robust, if it is.
 fn robust_scale(d: usize) -> Option<f64> {
-    matches!(d, dof::L_KNEE | dof::R_KNEE).then_some(KNEE_ROBUST_RAD)
+    match d {
+        dof::L_KNEE | dof::R_KNEE => Some(KNEE_ROBUST_RAD),
+        dof::PITCH | dof::SPINE => Some(TRUNK_ROBUST_RAD),
+        _ => None,
+    }
+}
+
+/// A prior term of stiffness `k` at deviation `r`: its energy and its IRLS
+/// stiffness (the weight of `r` in the normal equations), quadratic without
+/// a robust `scale`, Cauchy beyond it: k s^2 ln(1 + (r / s)^2), k / (1 +
+/// (r / s)^2).
+fn prior_cost(k: f64, r: f64, scale: Option<f64>) -> (f64, f64) {
+    match scale {
+        Some(s) => {
+            let t = 1.0 + (r / s).powi(2);
+            (k * s * s * t.ln(), k / t)
+        }
+        None => (k * r * r, k),
+    }
 }
 
 fn accel_scale(d: usize) -> f64 {
@@ -316,14 +360,22 @@ impl Problem<'_> {
         self.obs.to_raw[k] * (uv - self.obs.uv[k])
     }
 
-    /// The hips' common-mode flexion, scaled (see HIP_COMMON_PRIOR).
+    /// The hips' common-mode flexion: both hips' deviations from neutral
+    /// summed, rad (its stiffness is HIP_COMMON_PRIOR's).
     fn hip_common(q: &[f64; NUM_DOFS], posture: Posture) -> f64 {
         let (l, r) = (dof::L_HIP, dof::R_HIP);
-        HIP_COMMON_PRIOR * (q[l] + q[r] - posture.neutral(l) - posture.neutral(r))
+        q[l] + q[r] - posture.neutral(l) - posture.neutral(r)
+    }
+
+    /// The hips' common mode's energy and IRLS stiffness (`prior_cost`).
+    fn hip_common_cost(&self, q: &[f64; NUM_DOFS]) -> (f64, f64) {
+        let k = self.w.w_pose * HIP_COMMON_PRIOR * HIP_COMMON_PRIOR;
+        let x = Self::hip_common(q, self.w.posture);
+        prior_cost(k, x, Some(HIP_COMMON_ROBUST_RAD))
     }
 
     fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
-        let mut e = self.w.w_pose * Self::hip_common(q, self.w.posture).powi(2);
+        let mut e = self.hip_common_cost(q).0;
         for d in 0..NUM_DOFS {
             let [limit, accel, _] = self.diagonal_terms(q, d);
             for (k, r) in [limit, accel] {
@@ -354,11 +406,7 @@ impl Problem<'_> {
             (0.0, 0.0)
         };
         let (k, r) = self.pose_term(q, d);
-        let pose = match robust_scale(d) {
-            // Cauchy's reweighting: k / (1 + (r / s)^2).
-            Some(s) => (k / (1.0 + (r / s).powi(2)), r),
-            None => (k, r),
-        };
+        let pose = (prior_cost(k, r, robust_scale(d)).1, r);
         [limit, accel, pose]
     }
 
@@ -371,10 +419,7 @@ impl Problem<'_> {
     /// DOF `d`'s pose-prior energy: quadratic, or Cauchy beyond its robust scale.
     fn pose_energy(&self, q: &[f64; NUM_DOFS], d: usize) -> f64 {
         let (k, r) = self.pose_term(q, d);
-        match robust_scale(d) {
-            Some(s) => k * s * s * (1.0 + (r / s).powi(2)).ln(),
-            None => k * r * r,
-        }
+        prior_cost(k, r, robust_scale(d)).0
     }
 
     /// The standing ankle's height error (the lower of the feet that may
@@ -494,13 +539,13 @@ impl Problem<'_> {
                 }
             }
         }
-        // The common mode's residual has the Jacobian HIP_COMMON on both hips.
-        let (w, r) = (self.w.w_pose, Self::hip_common(q, self.w.posture));
-        let p = HIP_COMMON_PRIOR;
+        // The common mode has the Jacobian 1 on both hips.
+        let x = Self::hip_common(q, self.w.posture);
+        let k = self.hip_common_cost(q).1;
         for a in [dof::L_HIP, dof::R_HIP] {
-            g[a] += w * p * r;
+            g[a] += k * x;
             for b in [dof::L_HIP, dof::R_HIP] {
-                h[(a, b)] += w * p * p;
+                h[(a, b)] += k;
             }
         }
     }
@@ -518,7 +563,8 @@ mod tests {
             q[dof::L_HIP] = dl;
             q[dof::R_HIP] = dr;
             let diag = |d: usize| (pose_scale(d) * q[d]).powi(2);
-            diag(dof::L_HIP) + diag(dof::R_HIP) + Problem::hip_common(&q, Posture::Standing).powi(2)
+            let common = HIP_COMMON_PRIOR * Problem::hip_common(&q, Posture::Standing);
+            diag(dof::L_HIP) + diag(dof::R_HIP) + common.powi(2)
         };
         let old = 2.0 * LEG_PRIOR * LEG_PRIOR; // per unit of each mode, before
         assert!((stiffness(1.0, 1.0) - old).abs() < 1e-12);

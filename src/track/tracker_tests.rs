@@ -162,7 +162,9 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
 /// The kiosk's dancer is hidden behind the striker in front of them for
 /// stretches longer than death_s: kept while hidden and taken back under
 /// the same id (seed 2), by the second chance where the gated
-/// assignment does not (seed 6), they are counted throughout. At the
+/// assignment does not (seed 13; seed 6 until the trunk's robust prior
+/// left it none to give; without second chances seed 13 has a switch and
+/// 31 duplicate person-frames, count 0.914), they are counted throughout. At the
 /// default `fit.accel_depth` (0.25) this also needs the dancer, while
 /// partly behind the striker, to keep the depth's full acceleration
 /// weight: without it their fits from 5-6 keypoints moved in depth, the
@@ -185,7 +187,7 @@ fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
         "without it: {dropped}"
     );
     assert!(kept.precision > 0.99, "no duplicate: {kept}");
-    let (kept, stats) = kiosk(6, "");
+    let (kept, stats) = kiosk(13, "");
     assert!(
         stats.second_chances > 0 && kept.id_switches == 0,
         "{stats:?} {kept}"
@@ -238,9 +240,10 @@ fn a_dancer_hidden_after_a_few_half_seen_fits_is_kept_where_they_dance() {
 /// prediction did not go (tuning part, exact keypoints: kiosk seed 21,
 /// street seed 16) are confirmed under the hidden track's id, not as a
 /// second track beside it (before: 42 and 17 duplicate person-frames, 2
-/// switches each). Since REFIND_COVER (0.4 of the box, was half) the
-/// kiosk's dancer is found again (`refind`) before a track is born on
-/// them, which serves as well; the street's walker still comes out.
+/// switches each). Both come out again since the trunk's robust prior
+/// (between REFIND_COVER, 0.4, and it the kiosk's dancer was found again
+/// by `refind` instead); without coming out the kiosk's seed has 42
+/// duplicate person-frames and a switch.
 #[test]
 fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
     for (scenario, seed) in [
@@ -248,11 +251,7 @@ fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
         (Scenario::Street(Part::Tune), 16),
     ] {
         let (r, stats) = run_at(scenario, seed, 0.0, "");
-        let taken = match scenario {
-            Scenario::Kiosk(_) => stats.refound,
-            _ => stats.come_out,
-        };
-        assert!(taken > 0, "{scenario:?} {seed}: {stats:?}");
+        assert!(stats.come_out > 0, "{scenario:?} {seed}: {stats:?}");
         assert_eq!(r.duplicates, 0, "{scenario:?} {seed}: {r}");
         assert!(r.id_switches <= 1, "{scenario:?} {seed}: {r}");
     }
@@ -348,12 +347,13 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
 /// itself (seed 7: 4 ID switches and 18 duplicate person-frames; seed 12:
 /// 1 and 5). Found again, it keeps its id with no duplicate. Since an
 /// overlapped track's velocity decays (OVERLAPPED_VELOCITY_KEEP),
-/// seed 12's drift stays within the gate and needs no refind; seed 7's
-/// still does. (Seed 7 counts 0.947 since the knees' robust prior, 0.950
-/// before: one person-frame.)
+/// seed 12's drift stays within the gate and needs no refind; since the
+/// trunk's robust prior neither does seed 7's (no switch, count 0.953).
+/// Seed 18 holds a refind: without it 3 switches and 8 duplicate
+/// person-frames, with it none.
 #[test]
 fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
-    for (seed, switches, refinds) in [(7, 1, true), (12, 0, false)] {
+    for (seed, switches, refinds) in [(18, 0, true), (7, 0, false), (12, 0, false)] {
         let (r, stats) = kiosk(seed, "");
         assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
         assert!(r.id_switches <= switches, "seed {seed}: {r}");
@@ -464,11 +464,15 @@ fn a_person_first_seen_sitting_down_is_measured_standing() {
 
 /// A squat seen whole (perfect keypoints, 3.5 m before a kiosk-like
 /// camera, feet on the floor) and predicted where it is, fitted with the
-/// tracker's default weights: the knees keep their bend. With a quadratic
-/// knee prior the fit gave knees of 1.0 / 1.8 / 2.2 rad 0.72 / 1.24 / 1.45:
-/// its pull outweighed the saturating image term of the bent legs.
+/// tracker's default weights: the knees keep their bend, the trunk its
+/// lean and the depth within 2.5 %. With a quadratic knee prior the fit
+/// gave knees of 1.0 / 1.8 / 2.2 rad 0.72 / 1.24 / 1.45: its pull
+/// outweighed the saturating image term of the bent legs. With a
+/// quadratic trunk prior (and hips' common mode) leans of 0.3 / 0.5 / 0.7
+/// rad were fitted at 0.19 / 0.32 / 0.50 and the squat put 2.2 / 3.8 /
+/// 3.9 % too far (now 0.23 / 0.45 / 0.68, 1.7 / 1.7 / 1.1 %).
 #[test]
-fn a_squat_seen_whole_keeps_its_knees_bent() {
+fn a_squat_seen_whole_keeps_its_bend_and_depth() {
     use crate::camera::Floor;
     use crate::fit::Ground;
     let mut cam = Camera::pinhole(640, 480, 420.0, 420.0, 320.0, 240.0);
@@ -516,6 +520,13 @@ fn a_squat_seen_whole_keeps_its_knees_bent() {
         for k in [dof::L_KNEE, dof::R_KNEE] {
             assert!((q[k] - knee).abs() < 0.1 * knee, "knee {knee}: {}", q[k]);
         }
+        let spine = q[dof::SPINE];
+        assert!(
+            (spine - lean).abs() < 0.1 * lean + 0.05,
+            "lean {lean}: {spine}"
+        );
+        let depth = q[dof::TZ] / squat[dof::TZ] - 1.0;
+        assert!(depth.abs() < 0.025, "lean {lean}: depth off by {depth}");
     }
 }
 
