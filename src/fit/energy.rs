@@ -4,7 +4,8 @@
 //! E(q) = sum_k c_k (1 - exp(-|proj(site_k(q)) - j_k|^2 / sigma^2))   (fit, eq. 5)
 //!      + w_L sum_d (s_L * violation_d)^2                                (joint limits)
 //!      + w_A sum_d (s_d * (q_d - q_pred_d))^2                           (acceleration;
-//!        the root's depth's times `fit.accel_depth`)
+//!        the root's depth's times `fit.accel_depth`; the limbs' Cauchy-robust
+//!        beyond `Weights::accel_robust_rad`)
 //!      + w_P sum_d (p_d * (q_d - neutral_d))^2                          (pose prior: the
 //!        neutral of `fit.posture`, `posture::Posture`; the knees', the pelvis's
 //!        pitch and the spine's flexion Cauchy-robust beyond their scale s
@@ -53,6 +54,22 @@ const ACCEL_TRANSLATION: f64 = 20.0;
 /// 0.56 of it with the joints' at 7: street duplicates 55 -> 8, kiosk
 /// switches 0 -> 4. Not taken.
 const ACCEL_ROTATION: f64 = 7.0;
+/// Beyond this deviation from its constant-velocity prediction in one
+/// frame at the reference rate (rad; 180 rad/s^2) a limb's acceleration
+/// prior grows only logarithmically (Cauchy): a runner's or a dancer's
+/// limbs reverse within a few frames, which the quadratic held back, while
+/// the detector's jitter (a few hundredths of a radian) is damped as
+/// before. The trunk, neck and root keep the quadratic (including them
+/// changed nothing measurable). Measured on the tuning part (street and
+/// kiosk 48 seeds, moves 24) at 0.1, 0.15, 0.2 and 0.3 rad; at 0.2
+/// (`MOCAPD_BENCH_SEEDS=48 cargo bench --bench accuracy -- tune`): run
+/// 165.9 -> 160.3 mm, dance 195.8 -> 191.8, jump 113.3 -> 110.4,
+/// basketball 115.5 -> 113.1, walk 95.2 -> 95.6, sit 116.3 -> 117.2,
+/// drivers 96.7 -> 97.6; street duplicates 91 -> 104, moves switches 1 ->
+/// 3, the accel error (jitter) 46.8 -> 48.2 m/s^2 on the street. At 0.15
+/// runners 158.3 and dancers 187.4 but walkers 96.1, drivers 98.2, kiosk
+/// count 0.975 -> 0.970; at 0.1 kiosk duplicates 44.
+pub const ACCEL_ROBUST_RAD: f64 = 0.2;
 const ARM_PRIOR: f64 = 0.15;
 const LEG_PRIOR: f64 = 0.5;
 /// Beyond this bend from neutral (rad) the knees' pose prior grows only
@@ -199,6 +216,10 @@ pub struct Weights {
     pub w_accel: f64,
     /// The root depth's share of `w_accel` (`fit.accel_depth`).
     pub accel_depth: f64,
+    /// Beyond this deviation of a limb's angle from its constant-velocity
+    /// prediction (rad, this frame) the acceleration prior is Cauchy
+    /// ([`ACCEL_ROBUST_RAD`] at the reference frame rate); None: quadratic.
+    pub accel_robust_rad: Option<f64>,
     pub w_pose: f64,
     pub w_floor: f64,
     /// The learned prior's weight (`prior::Mixture::learned`); 0 = off.
@@ -377,49 +398,42 @@ impl Problem<'_> {
     fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
         let mut e = self.hip_common_cost(q).0;
         for d in 0..NUM_DOFS {
-            let [limit, accel, _] = self.diagonal_terms(q, d);
-            for (k, r) in [limit, accel] {
-                e += k * r * r;
+            for (k, r, scale) in self.diagonal_terms(q, d) {
+                e += prior_cost(k, r, scale).0;
             }
-            e += self.pose_energy(q, d);
         }
         e
     }
 
-    /// The quadratic per-DOF terms `k * r^2` (limits, acceleration, pose) of `q[d]`.
-    fn diagonal_terms(&self, q: &[f64; NUM_DOFS], d: usize) -> [(f64, f64); 3] {
+    /// The per-DOF prior terms of `q[d]` (limits, acceleration, pose): each
+    /// one's stiffness `k`, deviation `r` and robust scale (`prior_cost`).
+    fn diagonal_terms(&self, q: &[f64; NUM_DOFS], d: usize) -> [(f64, f64, Option<f64>); 3] {
         let w = &self.w;
         // Inactive inside the limits: no curvature either.
         let v = violation(d, q[d]);
         let limit = if v != 0.0 {
-            (w.w_limits * LIMIT_SCALE * LIMIT_SCALE, v)
+            (w.w_limits * LIMIT_SCALE * LIMIT_SCALE, v, None)
         } else {
-            (0.0, 0.0)
+            (0.0, 0.0, None)
         };
         let accel = if self.use_accel {
             let share = if d == dof::TZ { w.accel_depth } else { 1.0 };
+            let limb = d >= dof::L_SHOULDER;
             (
                 w.w_accel * share * accel_scale(d) * accel_scale(d),
                 q[d] - self.q_pred[d],
+                w.accel_robust_rad.filter(|_| limb),
             )
         } else {
-            (0.0, 0.0)
+            (0.0, 0.0, None)
         };
-        let (k, r) = self.pose_term(q, d);
-        let pose = (prior_cost(k, r, robust_scale(d)).1, r);
-        [limit, accel, pose]
-    }
-
-    /// DOF `d`'s pose-prior stiffness and deviation from the neutral.
-    fn pose_term(&self, q: &[f64; NUM_DOFS], d: usize) -> (f64, f64) {
         let p = pose_scale(d);
-        (self.w.w_pose * p * p, q[d] - self.w.posture.neutral(d))
-    }
-
-    /// DOF `d`'s pose-prior energy: quadratic, or Cauchy beyond its robust scale.
-    fn pose_energy(&self, q: &[f64; NUM_DOFS], d: usize) -> f64 {
-        let (k, r) = self.pose_term(q, d);
-        prior_cost(k, r, robust_scale(d)).0
+        let pose = (
+            w.w_pose * p * p,
+            q[d] - w.posture.neutral(d),
+            robust_scale(d),
+        );
+        [limit, accel, pose]
     }
 
     /// The standing ankle's height error (the lower of the feet that may
@@ -519,7 +533,8 @@ impl Problem<'_> {
             }
         }
         for d in 0..NUM_DOFS {
-            for (k, r) in self.diagonal_terms(q, d) {
+            for (k, r, scale) in self.diagonal_terms(q, d) {
+                let k = prior_cost(k, r, scale).1;
                 h[(d, d)] += k;
                 g[d] += k * r;
             }
@@ -607,6 +622,7 @@ mod tests {
                 w_limits: 0.1,
                 w_accel: 0.05,
                 accel_depth: 0.5,
+                accel_robust_rad: Some(0.1),
                 w_pose: 0.01,
                 w_floor: 0.3,
                 w_prior: 0.05,

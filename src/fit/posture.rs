@@ -163,6 +163,7 @@ mod tests {
     use crate::body::skeleton::LIMITS;
     use crate::body::{BodyDims, Pose, Skeleton};
     use crate::coco;
+    use crate::fit::energy::ACCEL_ROBUST_RAD;
 
     #[test]
     fn names_round_trip_and_unknown_names_are_none() {
@@ -255,6 +256,7 @@ mod tests {
             w_limits: f.w_limits,
             w_accel: f.w_accel,
             accel_depth: f.accel_depth,
+            accel_robust_rad: Some(ACCEL_ROBUST_RAD),
             w_pose: f.w_pose,
             w_floor: f.w_floor,
             w_prior: 0.0,

@@ -230,6 +230,7 @@ mod tests {
             w_limits: 0.1,
             w_accel: 0.05,
             accel_depth: 1.0,
+            accel_robust_rad: None,
             w_pose: 0.001,
             w_floor: 0.0,
             w_prior: 0.0,

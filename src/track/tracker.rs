@@ -22,6 +22,7 @@ use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
 use crate::camera::{Camera, Floor};
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
+use crate::fit::energy::ACCEL_ROBUST_RAD;
 use crate::fit::{
     self, Ground, Observation, Posture, PostureMode, Problem, Schedule, Solver, Weights, Workspace,
 };
@@ -787,6 +788,7 @@ fn weights(f: &FitConfig, size_px: f64, dt: f64, posture: Posture) -> Weights {
         w_limits: f.w_limits,
         w_accel: f.w_accel * (REF_DT / dt).powi(ACCEL_DT_EXPONENT),
         accel_depth: f.accel_depth,
+        accel_robust_rad: Some(ACCEL_ROBUST_RAD * (dt / REF_DT).powi(2)),
         w_pose: f.w_pose,
         w_floor: f.w_floor,
         w_prior: f.w_prior,

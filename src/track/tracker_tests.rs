@@ -162,10 +162,11 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
 /// The kiosk's dancer is hidden behind the striker in front of them for
 /// stretches longer than death_s: kept while hidden and taken back under
 /// the same id (seed 2), by the second chance where the gated
-/// assignment does not (seed 13; seed 6 until the trunk's robust prior
-/// left it none to give; without second chances seed 13 has a switch and
-/// 31 duplicate person-frames, count 0.914), they are counted throughout. At the
-/// default `fit.accel_depth` (0.25) this also needs the dancer, while
+/// assignment does not, they are counted throughout. The second chance's
+/// seed moves as the fit does (seed 6, then 13 since the trunk's robust
+/// prior, now seed 38 with exact keypoints since the limbs' robust
+/// acceleration prior: without second chances it has 2 switches and 11
+/// duplicate person-frames, count 0.675 -> 0.644). At the default `fit.accel_depth` (0.25) this also needs the dancer, while
 /// partly behind the striker, to keep the depth's full acceleration
 /// weight: without it their fits from 5-6 keypoints moved in depth, the
 /// velocity coasted the hidden track away and a new id was born (one
@@ -187,7 +188,7 @@ fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
         "without it: {dropped}"
     );
     assert!(kept.precision > 0.99, "no duplicate: {kept}");
-    let (kept, stats) = kiosk(13, "");
+    let (kept, stats) = run_at(Scenario::Kiosk(Part::Tune), 38, 0.0, "");
     assert!(
         stats.second_chances > 0 && kept.id_switches == 0,
         "{stats:?} {kept}"
@@ -240,10 +241,11 @@ fn a_dancer_hidden_after_a_few_half_seen_fits_is_kept_where_they_dance() {
 /// prediction did not go (tuning part, exact keypoints: kiosk seed 21,
 /// street seed 16) are confirmed under the hidden track's id, not as a
 /// second track beside it (before: 42 and 17 duplicate person-frames, 2
-/// switches each). Both come out again since the trunk's robust prior
-/// (between REFIND_COVER, 0.4, and it the kiosk's dancer was found again
-/// by `refind` instead); without coming out the kiosk's seed has 42
-/// duplicate person-frames and a switch.
+/// switches each). The kiosk's dancer is found again (`refind`, since
+/// REFIND_COVER 0.4) before a track is born on them, or comes out, as the
+/// fit has it (refound since the limbs' robust acceleration prior; come
+/// out without refind); with neither, 42 duplicate person-frames and a
+/// switch. The street's walker comes out.
 #[test]
 fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
     for (scenario, seed) in [
@@ -251,7 +253,11 @@ fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
         (Scenario::Street(Part::Tune), 16),
     ] {
         let (r, stats) = run_at(scenario, seed, 0.0, "");
-        assert!(stats.come_out > 0, "{scenario:?} {seed}: {stats:?}");
+        let taken = match scenario {
+            Scenario::Kiosk(_) => stats.refound + stats.come_out,
+            _ => stats.come_out,
+        };
+        assert!(taken > 0, "{scenario:?} {seed}: {stats:?}");
         assert_eq!(r.duplicates, 0, "{scenario:?} {seed}: {r}");
         assert!(r.id_switches <= 1, "{scenario:?} {seed}: {r}");
     }
@@ -349,11 +355,12 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
 /// overlapped track's velocity decays (OVERLAPPED_VELOCITY_KEEP),
 /// seed 12's drift stays within the gate and needs no refind; since the
 /// trunk's robust prior neither does seed 7's (no switch, count 0.953).
-/// Seed 18 holds a refind: without it 3 switches and 8 duplicate
+/// Seed 21 holds a refind (seed 18 did before the limbs' robust
+/// acceleration prior): without it 2 switches and 41 duplicate
 /// person-frames, with it none.
 #[test]
 fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
-    for (seed, switches, refinds) in [(18, 0, true), (7, 0, false), (12, 0, false)] {
+    for (seed, switches, refinds) in [(21, 0, true), (7, 0, false), (12, 0, false)] {
         let (r, stats) = kiosk(seed, "");
         assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
         assert!(r.id_switches <= switches, "seed {seed}: {r}");
@@ -766,10 +773,12 @@ fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
 /// back where either lies within BACK_M, they keep their id. (Seed 28 no
 /// longer serves since SIZED_MIN_KEYPOINTS: its dancer's hold began 1.55
 /// m from where their new track was fitted on their return, that fit 1 m
-/// too far; just outside BACK_M, one switch, the count as it was.)
+/// too far; just outside BACK_M, one switch, the count as it was. Seed
+/// 43's dancer is no longer lost since the limbs' robust acceleration
+/// prior; seed 17's is, twice: without coming back 2 switches.)
 #[test]
 fn a_dancer_lost_in_view_and_seen_again_where_they_stood_keeps_their_id() {
-    let (r, stats) = kiosk(43, "");
+    let (r, stats) = kiosk(17, "");
     assert!(stats.come_back > 0, "{stats:?}");
     assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
 }
@@ -876,13 +885,15 @@ fn a_track_in_the_depth_mirror_of_its_person_is_turned_by_the_face() {
 /// switches and 3 duplicate person-frames since a track and a detection
 /// left apart cost one gate in the assignment, not two: 1 before; 154.5
 /// mm, 3 switches and 4 duplicates since the trunk's lean was held half
-/// as firmly).
+/// as firmly). Since the limbs' robust acceleration prior seed 5's player
+/// is no longer mirrored; seed 46's is, and started again by the face
+/// five times errs 104.4 mm (158.9 without).
 #[test]
 fn a_player_tracked_in_their_depth_mirror_turns_back_by_their_face() {
-    let (r, stats) = run(Scenario::Street(Part::Tune), 5, "");
+    let (r, stats) = run(Scenario::Street(Part::Tune), 46, "");
     assert!(stats.unmirrored >= 1, "{stats:?}");
     let player = scored(&r, "basketball");
-    assert!(player.mpjpe_mm < 185.0, "{r}");
+    assert!(player.mpjpe_mm < 130.0, "{r}");
     assert!(r.duplicates <= 4 && r.id_switches <= 6, "{r}");
 }
 
