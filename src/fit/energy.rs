@@ -388,15 +388,19 @@ impl Problem<'_> {
         q[l] + q[r] - posture.neutral(l) - posture.neutral(r)
     }
 
-    /// The hips' common mode's energy and IRLS stiffness (`prior_cost`).
-    fn hip_common_cost(&self, q: &[f64; NUM_DOFS]) -> (f64, f64) {
-        let k = self.w.w_pose * HIP_COMMON_PRIOR * HIP_COMMON_PRIOR;
-        let x = Self::hip_common(q, self.w.posture);
-        prior_cost(k, x, Some(HIP_COMMON_ROBUST_RAD))
+    /// The hips' common mode as a prior term: stiffness, deviation and
+    /// robust scale, as `diagonal_terms` gives them.
+    fn hip_common_term(&self, q: &[f64; NUM_DOFS]) -> (f64, f64, Option<f64>) {
+        (
+            self.w.w_pose * HIP_COMMON_PRIOR * HIP_COMMON_PRIOR,
+            Self::hip_common(q, self.w.posture),
+            Some(HIP_COMMON_ROBUST_RAD),
+        )
     }
 
     fn prior_energy(&self, q: &[f64; NUM_DOFS]) -> f64 {
-        let mut e = self.hip_common_cost(q).0;
+        let (k, x, scale) = self.hip_common_term(q);
+        let mut e = prior_cost(k, x, scale).0;
         for d in 0..NUM_DOFS {
             for (k, r, scale) in self.diagonal_terms(q, d) {
                 e += prior_cost(k, r, scale).0;
@@ -555,8 +559,8 @@ impl Problem<'_> {
             }
         }
         // The common mode has the Jacobian 1 on both hips.
-        let x = Self::hip_common(q, self.w.posture);
-        let k = self.hip_common_cost(q).1;
+        let (k, x, scale) = self.hip_common_term(q);
+        let k = prior_cost(k, x, scale).1;
         for a in [dof::L_HIP, dof::R_HIP] {
             g[a] += k * x;
             for b in [dof::L_HIP, dof::R_HIP] {
