@@ -166,7 +166,8 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
 /// seed moves as the fit does (seed 6, then 13 since the trunk's robust
 /// prior, now seed 38 with exact keypoints since the limbs' robust
 /// acceleration prior: without second chances it has 2 switches and 11
-/// duplicate person-frames, count 0.675 -> 0.644). At the default `fit.accel_depth` (0.25) this also needs the dancer, while
+/// duplicate person-frames, count 0.675 -> 0.644). At the default
+/// `fit.accel_depth` (0.25) this also needs the dancer, while
 /// partly behind the striker, to keep the depth's full acceleration
 /// weight: without it their fits from 5-6 keypoints moved in depth, the
 /// velocity coasted the hidden track away and a new id was born (one
