@@ -83,7 +83,14 @@ const LEG_PRIOR: f64 = 0.5;
 /// dancers 198.4 -> 196.5, kiosk switches and duplicates unchanged (2 /
 /// 2), street duplicates 87 -> 92; at 0.2-0.3 walkers 93.3-94.9 but kiosk
 /// 6 / 51 and 3 / 4. Robust hips as well (0.3): street duplicates 104.
-const KNEE_ROBUST_RAD: f64 = 0.4;
+/// With the trunk's and the limbs' acceleration priors robust too
+/// (TRUNK_ROBUST_RAD, ACCEL_ROBUST_RAD) 0.3 no longer costs the kiosk:
+/// measured again at 0.2, 0.25, 0.3, 0.4 and 0.5 (same seeds), at 0.3
+/// walkers 95.6 -> 94.6, jumpers 110.4 -> 108.6, runners 160.3 -> 158.8,
+/// sitters 123.0 -> 118.9, street duplicates 104 -> 92, kiosk 1 / 2 and
+/// moves counts unchanged; at 0.25 street switches 97 -> 101, at 0.2
+/// street duplicates 148. 0.3 since then.
+const KNEE_ROBUST_RAD: f64 = 0.3;
 /// Beyond this lean or forward bend from neutral (rad) the trunk's pose
 /// prior (the pelvis's pitch and the spine's flexion) grows only
 /// logarithmically, as the knees' does: a person bending to lift, a
