@@ -146,11 +146,12 @@ fn two_people_tracked_without_allocating(config: &str) {
 }
 
 /// People hidden behind nearer ones and taken back by the second chance
-/// (the kiosk scene, seed 6) cost no allocation either.
+/// (the kiosk scene, seed 16; seed 6 gave none since the trunk's robust
+/// prior) cost no allocation either.
 #[test]
 fn hidden_people_and_second_chances_do_not_allocate() {
     use mocapd::sim::{generate, Part, Scenario};
-    let scene = generate(Scenario::Kiosk(Part::Tune), 6, 1.0);
+    let scene = generate(Scenario::Kiosk(Part::Tune), 16, 1.0);
     let cfg = Config::from_toml(&scene.camera_toml, "kiosk.toml").unwrap();
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut tracker = Tracker::new(&cfg);
