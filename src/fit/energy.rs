@@ -97,9 +97,9 @@ const KNEE_ROBUST_RAD: f64 = 0.3;
 /// squatter or a sitter leans 0.5-1.2 rad, and facing the camera the lean
 /// shows only as a shorter 2D torso, which the quadratic pull of an upright
 /// trunk explained by distance. Small leans (a walker's, a runner's) are
-/// held as before, which a trunk softened throughout was not (at a third
-/// of its stiffness, stop 38: bend 161 mm but street duplicates 92 ->
-/// 110, kiosk 2 -> 25). Measured on the tuning part (street and kiosk 48
+/// held as before, which a trunk softened throughout was not (tried at a
+/// third of its stiffness: bend 161 mm but street duplicates 92 -> 110,
+/// kiosk 2 -> 25). Measured on the tuning part (street and kiosk 48
 /// seeds, moves 24) at 0.25, 0.3, 0.4 and 0.5 rad: at 0.3 kiosk bend 178.2
 /// -> 154.4 mm, crouch 213.0 -> 208.7, sit 135.0 -> 127.7, jump 114.2 ->
 /// 113.3, street 0.950 / 97 / 92 -> 0.948 / 97 / 92, kiosk 2 / 2 -> 2 / 1,

@@ -788,6 +788,8 @@ fn weights(f: &FitConfig, size_px: f64, dt: f64, posture: Posture) -> Weights {
         w_limits: f.w_limits,
         w_accel: f.w_accel * (REF_DT / dt).powi(ACCEL_DT_EXPONENT),
         accel_depth: f.accel_depth,
+        // A given angular acceleration deviates from the constant-velocity
+        // prediction by a * dt^2 (the weight's exponent is a separate choice).
         accel_robust_rad: Some(ACCEL_ROBUST_RAD * (dt / REF_DT).powi(2)),
         w_pose: f.w_pose,
         w_floor: f.w_floor,
