@@ -89,7 +89,8 @@ enum Command {
     Sim {
         /// walk, distorted, crossing, crowd1..crowd6 (N people in view at once),
         /// real motion: street, kiosk, street-held, kiosk-held; scripted
-        /// moves: moves, moves-held; seated in a car: cabin, cabin-held.
+        /// moves: moves, moves-held; seated in a car: cabin, cabin-held; close
+        /// to a kiosk camera, legs out of view: approach, approach-held.
         #[arg(long, default_value = "walk")]
         scenario: String,
         #[arg(long, default_value_t = 1)]
@@ -290,7 +291,8 @@ fn sim(
     let scenario: mocapd::sim::Scenario = scenario.parse().map_err(|_| {
         Error::Usage(format!(
             "--scenario {scenario}: use walk, distorted, crossing, crowd1..crowd6, \
-             street, kiosk, street-held, kiosk-held, moves, moves-held, cabin or cabin-held"
+             street, kiosk, street-held, kiosk-held, moves, moves-held, cabin, cabin-held, \
+             approach or approach-held"
         ))
     })?;
     if !(noise.is_finite() && (0.0..=10.0).contains(&noise)) {

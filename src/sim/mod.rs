@@ -60,6 +60,11 @@ pub enum Scenario {
     /// their legs and hips hidden by the dashboard, laps and seats. Held
     /// out: another car and lens, driven on the other side.
     Cabin(Part),
+    /// 12 s before a kiosk's camera: people who come up to it until their
+    /// knees and feet leave the image (one walking up from 6 m, one stepping
+    /// in from the side never showing their feet), and a passer-by behind
+    /// them. Held out: another camera and the story mirrored, re-timed.
+    Approach(Part),
 }
 
 impl Scenario {
@@ -73,11 +78,13 @@ impl Scenario {
         Scenario::Kiosk(Part::Held),
     ];
     /// The scripted moves and the cabin, tuning part first.
-    pub const MOVES: [Scenario; 4] = [
+    pub const MOVES: [Scenario; 6] = [
         Scenario::Moves(Part::Tune),
         Scenario::Cabin(Part::Tune),
+        Scenario::Approach(Part::Tune),
         Scenario::Moves(Part::Held),
         Scenario::Cabin(Part::Held),
+        Scenario::Approach(Part::Held),
     ];
     /// Every scenario `mocapd sim` knows: the accuracy bench's, the
     /// crowds, the real ones, the moves and the cabin.
@@ -118,15 +125,19 @@ impl Scenario {
             Scenario::Moves(Part::Held) => "moves-held",
             Scenario::Cabin(Part::Tune) => "cabin",
             Scenario::Cabin(Part::Held) => "cabin-held",
+            Scenario::Approach(Part::Tune) => "approach",
+            Scenario::Approach(Part::Held) => "approach-held",
         }
     }
 
     /// The benchmark part of a scene of real motion, the moves or the cabin.
     pub fn part(self) -> Option<Part> {
         match self {
-            Scenario::Street(p) | Scenario::Kiosk(p) | Scenario::Moves(p) | Scenario::Cabin(p) => {
-                Some(p)
-            }
+            Scenario::Street(p)
+            | Scenario::Kiosk(p)
+            | Scenario::Moves(p)
+            | Scenario::Cabin(p)
+            | Scenario::Approach(p) => Some(p),
             _ => None,
         }
     }
@@ -172,7 +183,10 @@ impl Scenario {
         match self {
             Scenario::Walk | Scenario::Distorted => 20.0,
             Scenario::Crossing | Scenario::Crowd(_) => 10.0,
-            Scenario::Street(_) | Scenario::Kiosk(_) | Scenario::Moves(_) => 12.0,
+            Scenario::Street(_)
+            | Scenario::Kiosk(_)
+            | Scenario::Moves(_)
+            | Scenario::Approach(_) => 12.0,
             Scenario::Cabin(_) => Scenario::CABIN_S,
         }
     }
@@ -183,6 +197,8 @@ impl Scenario {
             Scenario::Distorted => &scripts::DISTORTED,
             Scenario::Crossing => &scripts::CROSSING,
             Scenario::Crowd(n) => &scripts::CROWD[..crowd_size(n)],
+            Scenario::Approach(Part::Tune) => &scripts::APPROACH,
+            Scenario::Approach(Part::Held) => &scripts::APPROACH_HELD,
             _ => &[],
         }
     }
@@ -217,7 +233,9 @@ impl Scenario {
     /// `Moves`: 1.7 m high pitched 12 degrees, f = 560; held out 1.35 m,
     /// 6 degrees, f = 480 with mild barrel distortion. `Cabin`: the mirror's
     /// 106 degree lens (f = 350, strong barrel distortion) and no floor;
-    /// held out a 110 degree one, stronger and decentred.
+    /// held out a 110 degree one, stronger and decentred. `Approach`: 1.75
+    /// m high pitched 15 degrees, f = 380; held out 1.5 m, 8 degrees, f =
+    /// 340 with mild barrel distortion.
     pub fn camera_toml(self) -> String {
         let opencv = |f: f64, k: &str| {
             format!(
@@ -242,6 +260,12 @@ impl Scenario {
                 (1.6, 10.0),
             ),
             Scenario::Moves(Part::Tune) => ("fx = 560.0\nfy = 560.0\n".to_string(), (1.7, 12.0)),
+            Scenario::Approach(Part::Tune) => {
+                ("fx = 380.0\nfy = 380.0\n".to_string(), (1.75, 15.0))
+            }
+            Scenario::Approach(Part::Held) => {
+                (opencv(340.0, "-0.1, 0.015, 0.0, 0.0, 0.0"), (1.5, 8.0))
+            }
             Scenario::Moves(Part::Held) => {
                 (opencv(480.0, "-0.08, 0.01, 0.0, 0.0, 0.0"), (1.35, 6.0))
             }
@@ -475,6 +499,7 @@ mod tests {
             let got: BTreeSet<&str> = persons().map(|p| p.motion.as_str()).collect();
             let want: BTreeSet<&str> = match sc {
                 Scenario::Moves(_) => ["sit", "kick", "crouch", "turn"].into(),
+                Scenario::Approach(_) => ["approach", "scripted"].into(),
                 _ => ["driver", "passenger"].into(),
             };
             assert_eq!(got, want, "{sc}");
@@ -482,10 +507,18 @@ mod tests {
             let depth = |p: &TruthPerson| DVec3::from_array(p.root).length();
             let (near, far) = match sc {
                 Scenario::Moves(_) => (2.5, 7.5),
+                Scenario::Approach(_) => (1.0, 8.0),
                 _ => (0.85, 1.8),
             };
             assert!(persons().all(|p| (near..far).contains(&depth(p))), "{sc}");
-            assert!(persons().filter(|p| p.in_view).count() * 10 > persons().count() * 9);
+            // Those who walk up to the camera also leave its view.
+            let share = if matches!(sc, Scenario::Approach(_)) {
+                8
+            } else {
+                9
+            };
+            let in_view = persons().filter(|p| p.in_view).count();
+            assert!(in_view * 10 > persons().count() * share, "{sc}: {in_view}");
             assert_eq!(generate(sc, 2, 1.0).detections, scene.detections);
         }
         // Held out: another camera, other draws, the stage mirrored.
@@ -499,6 +532,47 @@ mod tests {
             assert!(x(&a) * x(&b) < 0.0, "{tune}: mirrored {} {}", x(&a), x(&b));
             let h = |s: &Scene| s.truth[0].persons[0].height_m;
             assert_ne!(h(&a), h(&b), "{tune}: other draws");
+        }
+    }
+
+    #[test]
+    fn the_approach_shows_people_whose_legs_the_image_cuts_off() {
+        for (sc, side) in [
+            (Scenario::Approach(Part::Tune), 2),
+            (Scenario::Approach(Part::Held), 1),
+        ] {
+            let scene = generate(sc, 1, 0.0);
+            let cam = scene.camera();
+            let seen = |p: &TruthPerson, k: usize| {
+                let x = DVec3::from_array(p.keypoints3d[k]);
+                x.z > 0.1 && cam.in_image(cam.project_raw(x))
+            };
+            let foot = |p: &TruthPerson| seen(p, coco::LEFT_ANKLE) || seen(p, coco::RIGHT_ANKLE);
+            let cut = |p: &TruthPerson| {
+                let upper = [
+                    coco::LEFT_EYE,
+                    coco::RIGHT_EYE,
+                    coco::LEFT_HIP,
+                    coco::RIGHT_HIP,
+                ];
+                p.in_view && upper.iter().all(|&k| seen(p, k)) && !foot(p)
+            };
+            // Both people at the camera stand for seconds with their eyes and
+            // hips in view and their feet out of it.
+            for id in [1, 2] {
+                let frames = (scene.truth.iter())
+                    .filter(|t| t.persons.iter().any(|p| p.gt_id == id && cut(p)))
+                    .count();
+                assert!(frames as f64 > 4.0 * FPS, "{sc} person {id}: {frames}");
+            }
+            // The one stepping in from the side shows no foot for 3 s.
+            let side_on: Vec<&TruthPerson> = (scene.truth.iter())
+                .flat_map(|t| t.persons.iter().filter(|p| p.gt_id == side && p.in_view))
+                .take(90)
+                .collect();
+            assert_eq!(side_on.len(), 90, "{sc}");
+            let shown = side_on.iter().filter(|p| foot(p)).count();
+            assert_eq!(shown, 0, "{sc}: a foot in view");
         }
     }
 

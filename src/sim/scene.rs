@@ -288,7 +288,7 @@ impl Person {
 
     fn motion(&self) -> &'static str {
         match self {
-            Person::Scripted(_) => "scripted",
+            Person::Scripted(a) => a.script.motion,
             Person::Performing { class, .. } => class.name(),
             Person::Figure(f) => f.motion(),
         }

@@ -20,10 +20,26 @@ pub struct Script {
     pub keys: &'static [(f64, f64, f64)],
     /// Waves and gestures with the arms while standing (facing the camera).
     pub gestures: bool,
+    /// The truth's motion class: "scripted", or "approach" for someone who
+    /// comes up to a camera until their legs leave the image.
+    pub motion: &'static str,
 }
 
 const fn script(keys: &'static [(f64, f64, f64)], gestures: bool) -> Script {
-    Script { keys, gestures }
+    Script {
+        keys,
+        gestures,
+        motion: "scripted",
+    }
+}
+
+/// A script of someone who steps up close to the camera ("approach").
+const fn approach(keys: &'static [(f64, f64, f64)]) -> Script {
+    Script {
+        keys,
+        gestures: true,
+        motion: "approach",
+    }
 }
 
 /// Pinhole 640x480, f = 600 (56 deg horizontal field): fully visible from
@@ -155,6 +171,44 @@ pub(super) const CROWD: [Script; 6] = [
         ],
         false,
     ),
+];
+
+/// Up to a kiosk's camera (1.75 m high, pitched 15 degrees, f = 380: the
+/// floor is in view from 1.6 m on): one walks up from 6 m and stands at
+/// 1.1 m, their knees and feet out of the image, then leaves; one steps in
+/// from the side at 1.2 m and stays, never showing their feet;
+/// one crosses behind both at 4 m. The two at the camera gesture while
+/// they stand.
+pub(super) const APPROACH: [Script; 3] = [
+    approach(&[
+        (0.0, -0.3, 6.0),
+        (4.0, -0.3, 1.1),
+        (9.0, -0.3, 1.1),
+        (11.0, -2.6, 2.2),
+        (12.0, -2.6, 2.2),
+    ]),
+    approach(&[(1.5, 2.0, 1.2), (4.0, 0.45, 1.2), (12.0, 0.45, 1.2)]),
+    script(&[(5.5, -4.0, 4.0), (11.5, 4.0, 4.0)], false),
+];
+
+/// The held-out approach, another camera (1.5 m, 8 degrees, f = 340 with
+/// mild barrel distortion) and the story mirrored and re-timed: the one
+/// stepping in from the side comes first, closer (1 m), and walks away
+/// to 5 m; the one walking up stops at 0.95 m.
+pub(super) const APPROACH_HELD: [Script; 3] = [
+    approach(&[
+        (0.5, -2.4, 1.0),
+        (3.0, -0.5, 1.0),
+        (8.5, -0.5, 1.0),
+        (12.0, -0.5, 5.0),
+    ]),
+    approach(&[
+        (0.0, 0.5, 7.0),
+        (5.0, 0.25, 0.95),
+        (10.0, 0.25, 0.95),
+        (12.0, 2.6, 2.4),
+    ]),
+    script(&[(3.0, 5.0, 5.0), (9.0, -5.0, 5.0)], false),
 ];
 
 /// One performer of a scene of real motion: clips of `class` chained as
