@@ -57,6 +57,10 @@ pub const ADULT_STATURE_SD_M: f64 = 0.092;
 /// uncertainty a stature from the eye height keeps however many frames
 /// measured it.
 pub const HEIGHT_RATIO_SD_M: f64 = 0.015;
+/// Spread of the hip joints' height at a given stature, m: the residual SD
+/// of ANSUR II's trochanterion height on stature (men 49.2 mm at R² 0.72,
+/// 26 mm; women 44.7 at 0.74, 23 mm).
+pub const HIP_HEIGHT_SD_M: f64 = 0.025;
 /// Relative spread of adult head sizes: ANSUR II head length, men 7.0 of
 /// 199.5 mm, women 7.4 of 189.8 mm (R² on stature 0.13-0.14, so nearly all
 /// of it is left at a given stature).
@@ -114,6 +118,16 @@ impl BodyDims {
     /// tables' eye height, which is linear in stature).
     pub fn stature_from_eye_height(eye_height: f64) -> f64 {
         eye_height / EYE_HEIGHT_RATIO
+    }
+
+    /// The tables' eye height above the floor of a person of stature `h`.
+    pub fn eye_height(h: f64) -> f64 {
+        EYE_HEIGHT_RATIO * h
+    }
+
+    /// The tables' hip-joint height's change per metre of stature.
+    pub fn hip_height_slope() -> f64 {
+        TROCHANTERION.0
     }
 
     /// Stature whose hip joints stand `hip_height` above the floor.

@@ -830,8 +830,20 @@ fn refine_height(
     if t.fitted > 0 && floor.is_some_and(low) {
         return;
     }
-    let sample =
-        floor.and_then(|f| init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch));
+    // Feet on the floor, else the hips and eyes of someone whose legs the
+    // image's lower edge cuts off.
+    let sample = floor.and_then(|f| {
+        init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch).or_else(|| {
+            // Where the last fit held the face off the hips' vertical.
+            let ahead = match t.fitted {
+                0 => DVec3::ZERO,
+                _ => init::eyes_ahead(f, &t.sites),
+            };
+            init::legs_below_image(cam, obs)
+                .then(|| init::upper_height_sample(cam, f, obs, ahead))
+                .flatten()
+        })
+    });
     t.height.add(sample);
     let (stature, sd) = t.height.measure(cfg.min_height_m, cfg.max_height_m);
     t.height_sd_m = sd;

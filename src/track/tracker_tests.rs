@@ -3,8 +3,9 @@
 //! gate, a person hidden behind another and the velocity they coast at, a
 //! drifted track found again, the velocity's decay behind someone, a
 //! squatter's hidden feet, seated occupants' unseen legs, a sitter's seen
-//! ones, a track facing about and one in the depth mirror of its person,
-//! a runner behind someone and one turning towards the camera followed in
+//! ones, someone whose feet the image cuts off measured from hips and
+//! eyes, a track facing about and one in the depth mirror of its person, a
+//! runner behind someone and one turning towards the camera followed in
 //! depth, a person moving aside from their facing, a person first seen
 //! sitting down measured standing, and a squat's knees kept bent.
 
@@ -468,6 +469,22 @@ fn a_person_first_seen_sitting_down_is_measured_standing() {
     let (r, _) = run(Scenario::Moves(Part::Tune), 1, "");
     let sitter = scored(&r, "sit");
     assert!(sitter.height_err_m < 0.08, "{}: {r}", sitter.height_err_m);
+}
+
+/// Approach seeds 7 and 9 (tuning part): the person stepping in from the
+/// side at 1.2 m never shows a foot, so the floor gave no height sample and
+/// they kept the default 1.70 m (truth 1.51 and 1.96 m): the root 5.2 and
+/// 6.8 % of depth off for both people at the camera (theirs 7.3 and 10.8
+/// %), height error 0.09 and 0.12 m. From the hips and eyes (1.48 and
+/// 1.95 m): 1.9 and 2.0 %, 0.03 and 0.02 m.
+#[test]
+fn a_person_whose_feet_the_image_cuts_off_is_measured_from_hips_and_eyes() {
+    for seed in [7, 9] {
+        let (r, _) = run(Scenario::Approach(Part::Tune), seed, "");
+        let close = scored(&r, "approach");
+        assert!(close.root_err_pct < 2.5, "{seed}: {r}");
+        assert!(close.height_err_m < 0.05, "{seed}: {r}");
+    }
 }
 
 /// A squat seen whole (perfect keypoints, 3.5 m before a kiosk-like
