@@ -86,7 +86,7 @@ const HEADER: [&str; 12] = [
 /// The table head: the row's name columns, then the metrics.
 fn header(first: &str, second: &str) {
     println!(
-        "{first:<11} {second:<19} {:>6} {:>6} {:>7} {:>7} {:>7} {:>6} {:>4} {:>4} {:>6} {:>6} {:>7} {:>6}",
+        "{first:<13} {second:<19} {:>6} {:>6} {:>7} {:>7} {:>7} {:>6} {:>4} {:>4} {:>6} {:>6} {:>7} {:>6}",
         HEADER[0], HEADER[1], HEADER[2], HEADER[3], HEADER[4], HEADER[5], HEADER[6], HEADER[7],
         HEADER[8], HEADER[9], HEADER[10], HEADER[11],
     );
@@ -96,7 +96,7 @@ fn header(first: &str, second: &str) {
 fn row(first: &str, second: &str, rows: &[Report], times: &[f64]) {
     let mean = |f: fn(&Report) -> f64| rows.iter().map(f).sum::<f64>() / rows.len() as f64;
     println!(
-        "{first:<11} {second:<19} {:>6.3} {:>6.3} {:>7.1} {:>7.1} {:>7.3} {:>6.2} {:>4} {:>4} {:>6.2} {:>6.3} {:>7.1} {:>6.3}",
+        "{first:<13} {second:<19} {:>6.3} {:>6.3} {:>7.1} {:>7.1} {:>7.3} {:>6.2} {:>4} {:>4} {:>6.2} {:>6.3} {:>7.1} {:>6.3}",
         mean(|r| r.count_accuracy),
         mean(|r| r.recall),
         mean(|r| r.mpjpe_mm),
