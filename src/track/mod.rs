@@ -1,7 +1,8 @@
 //! Tracking: association of detections with tracks, track lifecycle, the
-//! initialisation of new persons, foot contact (stance), the face as a cue
-//! to facing, the facing as a cue to a mover's radial velocity (heading),
-//! and the per-frame tracker tying them to the fitter.
+//! initialisation of new persons and their stature, foot contact
+//! (stance), the face as a cue to facing, the facing as a cue to a mover's
+//! radial velocity (heading), and the per-frame tracker tying them to the
+//! fitter.
 
 pub mod assign;
 pub mod facing;
@@ -9,6 +10,7 @@ pub mod heading;
 pub mod init;
 pub mod lifecycle;
 pub mod stance;
+pub mod stature;
 pub mod tracker;
 
 pub use lifecycle::Event;

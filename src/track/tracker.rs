@@ -13,9 +13,10 @@
 use super::assign::Assigner;
 use super::facing;
 use super::heading;
-use super::init::{self, HeightEstimator};
+use super::init;
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
 use super::stance::{self, Feet};
+use super::stature::{self, HeightEstimator};
 use crate::body::anthropometry::ADULT_STATURE_SD_M;
 use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
@@ -825,7 +826,7 @@ fn refine_height(
     }
     let floor = cam.floor.as_ref();
     let low = |f: &Floor| {
-        init::eye_share(f, &t.sites, t.skel.dims.ankle_height, t.height_m) < UPRIGHT_EYE_SHARE
+        stature::eye_share(f, &t.sites, t.skel.dims.ankle_height, t.height_m) < UPRIGHT_EYE_SHARE
     };
     if t.fitted > 0 && floor.is_some_and(low) {
         return;
@@ -833,14 +834,14 @@ fn refine_height(
     // Feet on the floor, else the hips and eyes of someone whose legs the
     // image's lower edge cuts off.
     let sample = floor.and_then(|f| {
-        init::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch).or_else(|| {
+        stature::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch).or_else(|| {
             // Where the last fit held the face off the hips' vertical.
             let ahead = match t.fitted {
                 0 => DVec3::ZERO,
-                _ => init::eyes_ahead(f, &t.sites),
+                _ => stature::eyes_ahead(f, &t.sites),
             };
-            init::legs_below_image(cam, obs)
-                .then(|| init::upper_height_sample(cam, f, obs, ahead))
+            stature::legs_below_image(cam, obs)
+                .then(|| stature::upper_height_sample(cam, f, obs, ahead))
                 .flatten()
         })
     });
