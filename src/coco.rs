@@ -50,6 +50,11 @@ pub fn mid_hip(points: &[glam::DVec3; NUM_KEYPOINTS]) -> glam::DVec3 {
     (points[LEFT_HIP] + points[RIGHT_HIP]) * 0.5
 }
 
+/// The point between the eyes of a set of COCO-17 points.
+pub fn mid_eye(points: &[glam::DVec3; NUM_KEYPOINTS]) -> glam::DVec3 {
+    (points[LEFT_EYE] + points[RIGHT_EYE]) * 0.5
+}
+
 /// COCO's per-keypoint OKS sigmas (how far annotators spread on each).
 pub const OKS_SIGMAS: [f64; NUM_KEYPOINTS] = [
     0.026, 0.025, 0.025, 0.035, 0.035, 0.079, 0.079, 0.072, 0.072, 0.062, 0.062, 0.107, 0.107,

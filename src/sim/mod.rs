@@ -543,9 +543,9 @@ mod tests {
         ] {
             let scene = generate(sc, 1, 0.0);
             let cam = scene.camera();
+            // In the image as the simulated detector sees it.
             let seen = |p: &TruthPerson, k: usize| {
-                let x = DVec3::from_array(p.keypoints3d[k]);
-                x.z > 0.1 && cam.in_image(cam.project_raw(x))
+                scene::visible(&cam, DVec3::from_array(p.keypoints3d[k])).is_some()
             };
             let foot = |p: &TruthPerson| seen(p, coco::LEFT_ANKLE) || seen(p, coco::RIGHT_ANKLE);
             let cut = |p: &TruthPerson| {

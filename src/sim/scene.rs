@@ -310,7 +310,9 @@ fn lens(cam: &Camera, p: DVec3) -> Option<DVec2> {
     (p.z > 0.1 && n.length() < 2.5).then(|| cam.project_raw(p))
 }
 
-fn visible(cam: &Camera, p: DVec3) -> Option<DVec2> {
+/// The raw pixel of `p` if the simulated detector can see it: in the
+/// lens's valid field and inside the image.
+pub(super) fn visible(cam: &Camera, p: DVec3) -> Option<DVec2> {
     lens(cam, p).filter(|&r| cam.in_image(r))
 }
 

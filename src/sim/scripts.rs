@@ -36,9 +36,8 @@ const fn script(keys: &'static [(f64, f64, f64)], gestures: bool) -> Script {
 /// A script of someone who steps up close to the camera ("approach").
 const fn approach(keys: &'static [(f64, f64, f64)]) -> Script {
     Script {
-        keys,
-        gestures: true,
         motion: "approach",
+        ..script(keys, true)
     }
 }
 

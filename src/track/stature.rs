@@ -160,7 +160,7 @@ pub fn upper_height_sample(
 /// The horizontal offset (camera frame) of the pose `sites`' mid-eye from
 /// its mid-hip: where the face stands off the hips' vertical.
 pub fn eyes_ahead(floor: &Floor, sites: &[DVec3; NUM_KEYPOINTS]) -> DVec3 {
-    let v = (sites[coco::LEFT_EYE] + sites[coco::RIGHT_EYE]) / 2.0 - coco::mid_hip(sites);
+    let v = coco::mid_eye(sites) - coco::mid_hip(sites);
     v - floor.up * v.dot(floor.up)
 }
 
@@ -175,8 +175,8 @@ pub fn eye_share(
     ankle_height: f64,
     stature: f64,
 ) -> f64 {
-    let eyes = (sites[coco::LEFT_EYE] + sites[coco::RIGHT_EYE]) / 2.0;
-    (floor.height_of(eyes) - floor.lower_ankle_height(sites) + ankle_height) / stature
+    (floor.height_of(coco::mid_eye(sites)) - floor.lower_ankle_height(sites) + ankle_height)
+        / stature
 }
 
 /// Least spread assumed for one frame's stature sample, m (a few pixels of

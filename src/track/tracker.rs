@@ -835,14 +835,15 @@ fn refine_height(
     // image's lower edge cuts off.
     let sample = floor.and_then(|f| {
         stature::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch).or_else(|| {
+            if !stature::legs_below_image(cam, obs) {
+                return None;
+            }
             // Where the last fit held the face off the hips' vertical.
             let ahead = match t.fitted {
                 0 => DVec3::ZERO,
                 _ => stature::eyes_ahead(f, &t.sites),
             };
-            stature::legs_below_image(cam, obs)
-                .then(|| stature::upper_height_sample(cam, f, obs, ahead))
-                .flatten()
+            stature::upper_height_sample(cam, f, obs, ahead)
         })
     });
     t.height.add(sample);
