@@ -106,11 +106,13 @@ macro_rules! clip {
 
 /// Held out: whole subjects where a class has several (walk: subject 7),
 /// otherwise other trials, and the last part of the classes that have one
-/// long clip (punch, bend).
-pub static CLIPS: [Clip; 42] = [
+/// long clip (punch, bend). Left out: 03_01 and 03_02, walks on uneven
+/// terrain whose feet step 10-30 cm onto and off things, so that on a
+/// scene's flat floor the walker floated 13-14 cm above it for most of the
+/// clip (their tracks stay in `data/mocap/`; the shipped pose prior was
+/// learned with them, tuning clips both).
+pub static CLIPS: [Clip; 40] = [
     clip!("02_01", Walk, Tune),
-    clip!("03_01", Walk, Tune),
-    clip!("03_02", Walk, Tune),
     clip!("05_01", Walk, Tune),
     clip!("08_01", Walk, Tune),
     clip!("08_07", Walk, Tune),
@@ -341,6 +343,19 @@ mod tests {
                     part.name()
                 );
             }
+        }
+        // Every walker stands on the scene's floor: the lower ankle, while
+        // it stays still, within 3 cm of ankle height in 90 % of such
+        // frames (uneven-terrain walks rose 23-30 cm, tilted floors 4-6).
+        let dims = crate::body::BodyDims::from_stature(1.75);
+        for c in CLIPS.iter().filter(|c| c.class == Class::Walk) {
+            let m = c.motion(1.75).with_body(&dims);
+            let mut lifts: Vec<f64> = mocap::stance_ankles(&m.frames, m.fps)
+                .map(|(_, p)| p.y - dims.ankle_height)
+                .collect();
+            lifts.sort_by(f64::total_cmp);
+            let p90 = lifts[lifts.len() * 9 / 10];
+            assert!(p90 < 0.03, "{}: stance ankles {p90} m up", c.id);
         }
         // No span is in both parts.
         for a in CLIPS.iter().filter(|c| c.part == Part::Held) {

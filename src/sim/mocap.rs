@@ -13,7 +13,7 @@
 
 use super::bvh::Bvh;
 use crate::body::anthropometry::BodyDims;
-use glam::DVec3;
+use glam::{DQuat, DVec2, DVec3};
 
 /// The joints of a rig that are COCO's, shoulders to ankles in COCO order
 /// (left, right), then the head, the neck and the eyes (left, right).
@@ -124,6 +124,77 @@ pub fn rig_name(name: &str) -> Option<&'static str> {
     RIGS.iter().map(|r| r.name).find(|n| *n == name)
 }
 
+/// A stance ankle moves slower than this, m/s (a walker's swinging one
+/// at 2-4).
+const STILL_MPS: f64 = 0.25;
+/// A floor's tilt is measured from this many stance frames or more, spread
+/// at least this far along the way the person went (standard deviation,
+/// m): a clip in place has no tilt to tell.
+const TILT_MIN_FRAMES: usize = 10;
+const TILT_MIN_SPREAD_M: f64 = 0.3;
+/// Stance ankles farther than this from their line (root mean square, m)
+/// lie on no flat floor (the CMU walks on uneven terrain step onto and off
+/// things): such a clip is left as it is.
+const TILT_MAX_RMS_M: f64 = 0.02;
+
+/// The stance ankles of `frames` at `fps`: the lower ankle in each frame
+/// it stays still (STILL_MPS), with the frame's index.
+pub(super) fn stance_ankles(
+    frames: &[[DVec3; 17]],
+    fps: f64,
+) -> impl Iterator<Item = (usize, DVec3)> + '_ {
+    frames.windows(2).enumerate().filter_map(move |(i, w)| {
+        let k = if w[1][15].y < w[1][16].y { 15 } else { 16 };
+        (w[1][k].distance(w[0][k]) * fps < STILL_MPS).then_some((i + 1, w[1][k]))
+    })
+}
+
+/// The tilt of a clip's floor under its stance ankles (the lower ankle
+/// while it stays still), as the rotation about their centre that levels
+/// it: the height's gradient is fitted along the way they spread (the
+/// perpendicular one, which a straight walk cannot tell, is left 0). The
+/// CMU walks' stance feet climb 2-6 cm over a 3-4 m walk (the capture's
+/// floor not level with its axes, or the retargeting's drift): on a flat
+/// scene floor such a walker ends floating. A rotation keeps the bones'
+/// lengths and tilts the body with its floor, as gravity did. None where
+/// there is no tilt to tell or no flat floor.
+fn floor_tilt(frames: &[[DVec3; 17]], fps: f64) -> Option<(DVec3, DQuat)> {
+    let stance: Vec<DVec3> = stance_ankles(frames, fps).map(|(_, p)| p).collect();
+    if stance.len() < TILT_MIN_FRAMES {
+        return None;
+    }
+    let n = stance.len() as f64;
+    let flat = |p: &DVec3| DVec2::new(p.x, p.z);
+    let centre = stance.iter().map(flat).sum::<DVec2>() / n;
+    let mean_y = stance.iter().map(|p| p.y).sum::<f64>() / n;
+    // The principal direction of the points' spread on the floor.
+    let (mut xx, mut xz, mut zz) = (0.0, 0.0, 0.0);
+    for d in stance.iter().map(|p| flat(p) - centre) {
+        (xx, xz, zz) = (xx + d.x * d.x, xz + d.x * d.y, zz + d.y * d.y);
+    }
+    let angle = 0.5 * f64::atan2(2.0 * xz, xx - zz);
+    let along = DVec2::new(angle.cos(), angle.sin());
+    let s: Vec<f64> = stance.iter().map(|p| along.dot(flat(p) - centre)).collect();
+    let ss = s.iter().map(|s| s * s).sum::<f64>();
+    if (ss / n).sqrt() < TILT_MIN_SPREAD_M {
+        return None;
+    }
+    let grade = s
+        .iter()
+        .zip(&stance)
+        .map(|(s, p)| s * (p.y - mean_y))
+        .sum::<f64>()
+        / ss;
+    let rms = (s.iter().zip(&stance))
+        .map(|(s, p)| (p.y - mean_y - grade * s).powi(2))
+        .sum::<f64>()
+        / n;
+    let level = DVec3::new(along.x, 0.0, along.y);
+    let turn = DQuat::from_rotation_arc((level + DVec3::Y * grade).normalize(), level);
+    let centre = DVec3::new(centre.x, mean_y, centre.y);
+    (rms.sqrt() <= TILT_MAX_RMS_M).then_some((centre, turn))
+}
+
 /// Hip to knee to ankle, both sides' mean.
 fn leg_length(f: &[DVec3; 17]) -> f64 {
     let side = |h: usize| f[h].distance(f[h + 2]) + f[h + 2].distance(f[h + 4]);
@@ -154,8 +225,9 @@ impl Motion {
     /// from the mid-hip outwards along the clip's own directions (the hip
     /// and shoulder lines, the torso, every limb segment) at `dims`'s
     /// lengths, the face scaled about the shoulders' middle to `dims`'s
-    /// eye height above them, the clip's lowest ankles (their 5th
-    /// percentile) at `dims`'s ankle height. The bundled clips come retargeted onto fixed figures
+    /// eye height above them, the clip's floor levelled (`floor_tilt`) and
+    /// its lowest ankles (their 5th percentile) at `dims`'s ankle height.
+    /// The bundled clips come retargeted onto fixed figures
     /// (the Daz one has 23 cm between its shoulder joints, the CC_Base
     /// dummy 22 cm upper arms); a performer gets a plausible body this way.
     pub fn with_body(&self, dims: &BodyDims) -> Motion {
@@ -193,6 +265,11 @@ impl Motion {
             o
         };
         let mut frames: Vec<[DVec3; 17]> = self.frames.iter().map(rebuild).collect();
+        if let Some((centre, turn)) = floor_tilt(&frames, self.fps) {
+            for p in frames.iter_mut().flatten() {
+                *p = centre + turn * (*p - centre);
+            }
+        }
         // The clip's floor: where its lowest ankles mostly are (its 5th
         // percentile; the single lowest frame of a cartwheel or a kneel,
         // rebuilt, can lie well under the rest).
@@ -323,6 +400,9 @@ pub(crate) mod tests {
         assert_eq!((b.frames.len(), b.stature), (m.frames.len(), dims.stature));
         let mid = |f: &[DVec3; 17], a: usize, c: usize| (f[a] + f[c]) / 2.0;
         let dir = |a: DVec3, c: DVec3| (c - a).normalize();
+        // Every segment keeps its direction relative to the torso's (the
+        // whole clip may turn once, levelling its floor).
+        let torso = |f: &[DVec3; 17]| dir(mid(f, 11, 12), mid(f, 5, 6));
         for (f, o) in m.frames.iter().zip(&b.frames) {
             let near = |x: f64, want: f64| (x - want).abs() < 1e-9;
             assert!(near(o[5].distance(o[6]), dims.shoulder_width));
@@ -334,10 +414,12 @@ pub(crate) mod tests {
                 (15, 13, dims.shank),
             ] {
                 assert!(near(o[k].distance(o[up]), len), "{k}");
+                let (was, now) = (dir(f[up], f[k]), dir(o[up], o[k]));
                 assert!(
-                    dir(o[up], o[k]).distance(dir(f[up], f[k])) < 1e-9,
+                    (now.dot(torso(o)) - was.dot(torso(f))).abs() < 1e-9,
                     "{k} turned"
                 );
+                assert!(now.angle_between(was) < 0.05, "{k} turned");
             }
         }
         let low = (b.frames.iter())
@@ -347,6 +429,45 @@ pub(crate) mod tests {
             low <= dims.ankle_height && low > dims.ankle_height - 0.01,
             "{low}"
         );
+    }
+
+    /// The lower ankle's heights in the frames it stays still, by thirds of
+    /// the clip.
+    fn stance_heights(m: &Motion) -> [f64; 3] {
+        let mut sum = [(0.0, 0.0); 3];
+        for (i, p) in stance_ankles(&m.frames, m.fps) {
+            let third = &mut sum[3 * (i - 1) / (m.frames.len() - 1)];
+            *third = (third.0 + p.y, third.1 + 1.0);
+        }
+        sum.map(|(y, n)| y / n)
+    }
+
+    #[test]
+    fn with_body_levels_a_tilted_floor_and_leaves_uneven_ground() {
+        let dims = BodyDims::from_stature(1.8);
+        // The fixture's stance feet climb 4 cm over its walk; rebuilt, they
+        // stay within 1 cm of the first third's.
+        let [a, _, c] = stance_heights(&walk());
+        assert!(c - a > 0.03, "{a} {c}");
+        let b = walk().with_body(&dims);
+        let [a, m, c] = stance_heights(&b);
+        assert!((m - a).abs() < 0.01 && (c - a).abs() < 0.01, "{a} {m} {c}");
+        assert!(floor_tilt(&b.frames, b.fps)
+            .is_some_and(|(_, t)| t.angle_between(DQuat::IDENTITY) < 1e-3));
+        // A 15 cm step up halfway is no flat floor: left as it is.
+        let mut step = b.clone();
+        let half = step.frames.len() / 2;
+        step.frames[half..]
+            .iter_mut()
+            .flatten()
+            .for_each(|p| p.y += 0.15);
+        assert!(floor_tilt(&step.frames, step.fps).is_none());
+        // Nor does a clip in place tell a tilt.
+        let still = Motion {
+            frames: vec![b.frames[0]; 40],
+            ..b.clone()
+        };
+        assert!(floor_tilt(&still.frames, still.fps).is_none());
     }
 
     #[test]

@@ -123,7 +123,7 @@ impl Tracker {
     /// hold began, while their track had coasted 2 m on, got a new id;
     /// 48 tuning seeds: kiosk ID switches 4 -> 2, street with exact
     /// keypoints 87 -> 86, every other figure identical).
-    fn whose(&self, i: usize) -> Option<(usize, bool)> {
+    pub(super) fn whose(&self, i: usize) -> Option<(usize, bool)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
             return None;

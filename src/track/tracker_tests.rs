@@ -240,57 +240,75 @@ fn a_dancer_hidden_after_a_few_half_seen_fits_is_kept_where_they_dance() {
 }
 
 /// People who come out from behind someone where their hidden track's
-/// prediction did not go (tuning part, exact keypoints: kiosk seed 21,
-/// street seed 16) are confirmed under the hidden track's id, not as a
-/// second track beside it (before: 42 and 17 duplicate person-frames, 2
-/// switches each). The kiosk's dancer is found again (`refind`, since
-/// REFIND_COVER 0.4) before a track is born on them, or comes out, as the
-/// fit has it (refound since the limbs' robust acceleration prior; come
-/// out without refind); with neither, 42 duplicate person-frames and a
-/// switch. The street's walker comes out.
+/// prediction did not go (tuning part, exact keypoints: kiosk seed 21)
+/// are confirmed under the hidden track's id, not as a second track
+/// beside it (before: 42 duplicate person-frames, 2 switches). The
+/// kiosk's dancer is found again (`refind`, since REFIND_COVER 0.4)
+/// before a track is born on them, or comes out, as the fit has it
+/// (refound since the limbs' robust acceleration prior; come out without
+/// refind); with neither, 42 duplicate person-frames and a switch. (Street
+/// seed 16's walker came out until the walkers' floors were levelled; no
+/// street tuning seed 1-48 has a come-out since, noisy or exact.)
 #[test]
 fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
-    for (scenario, seed) in [
-        (Scenario::Kiosk(Part::Tune), 21),
-        (Scenario::Street(Part::Tune), 16),
-    ] {
-        let (r, stats) = run_at(scenario, seed, 0.0, "");
-        let taken = match scenario {
-            Scenario::Kiosk(_) => stats.refound + stats.come_out,
-            _ => stats.come_out,
-        };
-        assert!(taken > 0, "{scenario:?} {seed}: {stats:?}");
-        assert_eq!(r.duplicates, 0, "{scenario:?} {seed}: {r}");
-        assert!(r.id_switches <= 1, "{scenario:?} {seed}: {r}");
-    }
+    let (r, stats) = run_at(Scenario::Kiosk(Part::Tune), 21, 0.0, "");
+    assert!(stats.refound + stats.come_out > 0, "{stats:?}");
+    assert_eq!(r.duplicates, 0, "{r}");
+    assert!(r.id_switches <= 1, "{r}");
 }
 
-/// A walker who comes into view and passes in front of the hidden
-/// basketball player (street seed 18, tuning part), confirmed 0.35 m from
-/// the hidden track, is not the hidden person: the track hidden behind
-/// them keeps its id (before the rule said so: one switch more, count
-/// 0.950 -> 0.939).
+/// A standing candidate confirmed where a standing track hidden behind
+/// someone is predicted is that person come out (`whose`), unless the
+/// track is hidden behind the candidate itself: a person who hides
+/// another as they pass is not the one hidden (street seed 18's walker,
+/// 0.35 m from the hidden player, took their id before that rule: one
+/// switch more; since the walkers' floors were levelled no tuning scene
+/// has such a pass, so the rule is tested on the tracker's state).
 #[test]
-fn a_person_passing_in_front_of_a_hidden_one_does_not_take_their_id() {
-    let (r, stats) = run(Scenario::Street(Part::Tune), 18, "");
-    assert!(stats.hidden > 0, "{stats:?}");
-    assert_eq!(stats.come_out, 0, "{stats:?}");
-    assert!(r.id_switches <= 2 && r.count_accuracy >= 0.94, "{r}");
+fn a_person_hiding_someone_is_not_them_come_out() {
+    let mut feed = Feed::new();
+    let at = |x: f64| {
+        let mut q = fit::Posture::Standing.pose();
+        (q[dof::TX], q[dof::TZ]) = (x, 6.0);
+        q
+    };
+    for _ in 0..20 {
+        let dets = [at(-1.5), at(1.5)].map(|q| detected(&feed.cam, &q, false));
+        feed.frame(&dets);
+    }
+    let tr = &mut feed.tracker;
+    let live: Vec<usize> = (0..tr.tracks.len())
+        .filter(|&k| tr.tracks[k].active && tr.tracks[k].life.is_confirmed())
+        .collect();
+    assert_eq!(live.len(), 2);
+    let (hidden, near) = (live[0], live[1]);
+    // The hidden one unmatched, predicted where the other one stands.
+    tr.tracks[hidden].q_pred = tr.tracks[near].q;
+    (tr.row_match[hidden], tr.refound[hidden]) = (None, None);
+    let behind = |tr: &mut Tracker, k: usize| {
+        tr.tracks[hidden].hidden_by = Some(k);
+        tr.hidden_now[hidden] = Some(k);
+    };
+    behind(tr, near);
+    assert_eq!(tr.whose(near), None, "hidden behind them: not them");
+    let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
+    behind(tr, other);
+    assert_eq!(tr.whose(near), Some((hidden, false)), "come out");
 }
 
 /// People who go out of view at the image's edge and come back (street
-/// seed 12, tuning part: three returns) are confirmed again under their
-/// ids (`whose`) where they return within `away_s` of leaving:
-/// 1 ID switch where each return was one (3); no duplicates, as before.
-/// With `away_s = 0` nobody is held.
+/// seed 48, tuning part: five returns; seed 12's three until the walkers'
+/// floors were levelled) are confirmed again under their ids (`whose`)
+/// where they return within `away_s` of leaving: no ID switch where each
+/// return was one (5); no duplicates. With `away_s = 0` nobody is held.
 #[test]
 fn a_person_come_back_into_view_keeps_their_id() {
-    let (r, stats) = run(Scenario::Street(Part::Tune), 12, "");
+    let (r, stats) = run(Scenario::Street(Part::Tune), 48, "");
     assert!(stats.come_back > 0 && stats.away > 0, "{stats:?}");
     assert!(r.id_switches <= 1 && r.duplicates == 0, "{r}");
     let (r, stats) = run(
         Scenario::Street(Part::Tune),
-        12,
+        48,
         "[tracking]\naway_s = 0.0\n",
     );
     assert_eq!((stats.come_back, stats.away), (0, 0), "{stats:?}");
@@ -413,15 +431,15 @@ fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
     assert!(dancer.root_err_pct < 15.0, "{r}");
 }
 
-/// Street seed 2 (tuning part): the runner, often partly behind a nearer
-/// person while head and torso show, was fitted with the depth's full
-/// acceleration weight whenever their predicted box met that person's
-/// detection, and trailed the truth in depth by 3-4 frames (their root
-/// 8.99 % of depth off). Fitted from 6 keypoints or more, their size is
-/// their own (SIZED_MIN_KEYPOINTS): 6.95 %.
+/// Street seed 46 (tuning part; seed 2 until the walkers' floors were
+/// levelled): the runner, often partly behind a nearer person while head
+/// and torso show, was fitted with the depth's full acceleration weight
+/// whenever their predicted box met that person's detection, and trailed
+/// the truth in depth (their root 12.17 % of depth off). Fitted from 6
+/// keypoints or more, their size is their own (SIZED_MIN_KEYPOINTS): 4.16 %.
 #[test]
 fn a_runner_partly_behind_someone_keeps_up_in_depth() {
-    let (r, _) = run(Scenario::Street(Part::Tune), 2, "");
+    let (r, _) = run(Scenario::Street(Part::Tune), 46, "");
     let runner = scored(&r, "run");
     assert!(runner.root_err_pct < 8.0, "{r}");
 }
@@ -904,11 +922,12 @@ fn a_track_in_the_depth_mirror_of_its_person_is_turned_by_the_face() {
 /// left apart cost one gate in the assignment, not two: 1 before; 154.5
 /// mm, 3 switches and 4 duplicates since the trunk's lean was held half
 /// as firmly). Since the limbs' robust acceleration prior seed 5's player
-/// is no longer mirrored; seed 46's is, and started again by the face
-/// five times errs 104.4 mm (158.9 without).
+/// is no longer mirrored; seed 46's was (104.4 mm, 158.9 without), and
+/// since the walkers' floors were levelled seed 15's is: started again
+/// by the face, 110.1 mm (135.9 without).
 #[test]
 fn a_player_tracked_in_their_depth_mirror_turns_back_by_their_face() {
-    let (r, stats) = run(Scenario::Street(Part::Tune), 46, "");
+    let (r, stats) = run(Scenario::Street(Part::Tune), 15, "");
     assert!(stats.unmirrored >= 1, "{stats:?}");
     let player = scored(&r, "basketball");
     assert!(player.mpjpe_mm < 130.0, "{r}");
