@@ -318,6 +318,14 @@ impl Skeleton {
         pose.pos[self.site_node[k]]
     }
 
+    /// Every COCO keypoint's camera-frame position at `q` (forward
+    /// kinematics into a pose of its own; the solver keeps its pose).
+    pub fn sites(&self, q: &[f64; NUM_DOFS]) -> [DVec3; coco::NUM_KEYPOINTS] {
+        let mut pose = Pose::default();
+        self.forward(q, &mut pose);
+        std::array::from_fn(|k| self.site(&pose, k))
+    }
+
     /// Derivative of site `k`'s position with respect to DOF `d`.
     pub fn site_derivative(&self, pose: &Pose, k: usize, d: usize) -> DVec3 {
         let n = self.site_node[k];

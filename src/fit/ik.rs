@@ -184,9 +184,7 @@ mod tests {
         truth[dof::L_HIP] = -0.7;
         truth[dof::L_KNEE] = 1.1;
         truth[dof::R_KNEE] = 0.3;
-        let mut pose = Pose::default();
-        skel.forward(&truth, &mut pose);
-        let target: [DVec3; NUM_KEYPOINTS] = std::array::from_fn(|k| skel.site(&pose, k));
+        let target = skel.sites(&truth);
         let mut q = initial(&skel, &target);
         let start = solve(&skel, &target, &mut q.clone(), 0).rms;
         let fit = solve(&skel, &target, &mut q, 60);

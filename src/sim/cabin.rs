@@ -26,7 +26,7 @@ use super::moves::{smooth, window};
 use super::scene::{floor_point, normal, Figure};
 use crate::body::anthropometry::HEAD_SIZE_CV;
 use crate::body::skeleton::{dof, Skeleton, NUM_DOFS};
-use crate::body::{BodyDims, Pose};
+use crate::body::BodyDims;
 use crate::camera::Floor;
 use crate::coco::NUM_KEYPOINTS as K;
 use glam::{DMat3, DVec3};
@@ -415,9 +415,7 @@ impl Figure for Occupant {
         let root = floor_point(floor, self.skel.base, s.a, s.b) + floor.up * s.h;
         let mut q = self.angles(t);
         q[dof::TX..=dof::TZ].copy_from_slice(&root.to_array());
-        let mut pose = Pose::default();
-        self.skel.forward(&q, &mut pose);
-        Some(std::array::from_fn(|k| self.skel.site(&pose, k)))
+        Some(self.skel.sites(&q))
     }
 
     fn stature(&self) -> f64 {
@@ -571,20 +569,12 @@ mod tests {
         let (a, b) = (make(1.0), make(1.08));
         assert_eq!(a.episodes, b.episodes);
         assert_eq!(a.angles(4.0), b.angles(4.0));
-        let (mut pa, mut pb) = (Pose::default(), Pose::default());
-        a.skel.forward(&a.angles(4.0), &mut pa);
-        b.skel.forward(&b.angles(4.0), &mut pb);
-        let ears = |o: &Occupant, p: &Pose| {
-            o.skel
-                .site(p, coco::LEFT_EAR)
-                .distance(o.skel.site(p, coco::RIGHT_EAR))
-        };
-        assert!((ears(&b, &pb) / ears(&a, &pa) - 1.08).abs() < 1e-9);
+        let (sa, sb) = (a.skel.sites(&a.angles(4.0)), b.skel.sites(&b.angles(4.0)));
+        let ears =
+            |s: &[DVec3; coco::NUM_KEYPOINTS]| s[coco::LEFT_EAR].distance(s[coco::RIGHT_EAR]);
+        assert!((ears(&sb) / ears(&sa) - 1.08).abs() < 1e-9);
         for k in coco::LEFT_SHOULDER..coco::NUM_KEYPOINTS {
-            assert!(
-                a.skel.site(&pa, k).distance(b.skel.site(&pb, k)) < 1e-12,
-                "{k}"
-            );
+            assert!(sa[k].distance(sb[k]) < 1e-12, "{k}");
         }
         // The draws: the adults' spread, clamped to 2.5 times it.
         let mut rng = SmallRng::seed_from_u64(5);

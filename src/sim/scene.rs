@@ -129,9 +129,7 @@ pub fn place(skel: &Skeleton, floor: &Floor, at: DVec2, q: &[f64; NUM_DOFS]) -> 
     let root = floor_point(floor, skel.base, at.x, at.y) + floor.up * skel.dims.hip_height;
     let mut q = *q;
     q[dof::TX..=dof::TZ].copy_from_slice(&root.to_array());
-    let mut pose = Pose::default();
-    skel.forward(&q, &mut pose);
-    let sites: [DVec3; K] = std::array::from_fn(|k| skel.site(&pose, k));
+    let sites = skel.sites(&q);
     let lift = floor.up * (skel.dims.ankle_height - floor.lower_ankle_height(&sites));
     sites.map(|p| p + lift)
 }

@@ -338,7 +338,7 @@ pub(super) mod tests {
         for h in [1.5, 1.7, 1.95] {
             let (cam, floor, skel, mut obs, q) = scene_at(h, 380.0, (1.75, 15.0), 1.1);
             in_image_only(&cam, &mut obs);
-            let ahead = eyes_ahead(&floor, &sites_of(&skel, &q));
+            let ahead = eyes_ahead(&floor, &skel.sites(&q));
             assert!((ahead.length() - 0.08).abs() < 0.01, "{ahead}");
             let ankles = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE].map(|k| obs.conf[k]);
             assert_eq!(ankles, [0.0; 2], "{h}: the feet are out of view");
@@ -362,7 +362,7 @@ pub(super) mod tests {
         let hips = BodyDims::from_stature(h).hip_height;
         let (cam, floor, skel, mut obs, q) = scene_at(h, 380.0, (hips, 0.0), 2.0);
         in_image_only(&cam, &mut obs);
-        let ahead = eyes_ahead(&floor, &sites_of(&skel, &q));
+        let ahead = eyes_ahead(&floor, &skel.sites(&q));
         let s = upper_height_sample(&cam, &floor, &obs, ahead).unwrap();
         let lever = HIP_HEIGHT_SD_M / BodyDims::hip_height_slope();
         assert!((s.stature - h).abs() < 0.01, "{s:?}");
@@ -380,15 +380,8 @@ pub(super) mod tests {
 
     /// `eye_share` of `skel` posed at `q`, read against its own stature.
     fn share_at(floor: &Floor, skel: &Skeleton, q: &[f64; NUM_DOFS]) -> f64 {
-        let sites = sites_of(skel, q);
+        let sites = skel.sites(q);
         eye_share(floor, &sites, skel.dims.ankle_height, skel.dims.stature)
-    }
-
-    /// The keypoint sites of `skel` posed at `q`.
-    fn sites_of(skel: &Skeleton, q: &[f64; NUM_DOFS]) -> [DVec3; NUM_KEYPOINTS] {
-        let mut pose = crate::body::Pose::default();
-        skel.forward(q, &mut pose);
-        std::array::from_fn(|k| skel.site(&pose, k))
     }
 
     #[test]
