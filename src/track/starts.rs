@@ -113,7 +113,7 @@ impl Tracker {
     /// whether it is one come back into view: a standing track not matched
     /// this frame, the nearest of those missed behind someone since their
     /// last hit, lastly (this frame, if hidden now) behind someone other
-    /// than `i`, with their predicted root within COME_OUT_M of `i`'s (a
+    /// than `i`, with their predicted root within `come_out_radius` of `i`'s (a
     /// person who hides another as they pass is not the one hidden); else
     /// the nearest of those held (`away`: gone out of view, or lost in
     /// view) whose root, or where their hold began, lies within BACK_M of
@@ -154,7 +154,13 @@ impl Tracker {
                     };
                     (k, d)
                 })
-                .filter(|&(_, d)| d <= if back { BACK_M } else { COME_OUT_M })
+                .filter(|&(k, d)| {
+                    d <= if back {
+                        BACK_M
+                    } else {
+                        come_out_radius(&self.tracks[k])
+                    }
+                })
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .map(|(k, _)| (k, back))
         };

@@ -108,10 +108,11 @@ const HIDDEN_VELOCITY_S: f64 = 1.0;
 /// sitter's 139.9 -> 134.8 mm, counts, switches and duplicates unchanged;
 /// at 0.90 the sitter's 124.9 but street duplicates 87 -> 113.
 const UPRIGHT_EYE_SHARE: f64 = 0.86;
-/// A standing candidate confirmed with its root this close (m) to the
-/// predicted root of a standing track hidden behind someone else is that
-/// track's person, come out from behind them where the prediction did not
-/// go (`starts.rs`' `whose`), and takes the hidden track's id. Found on
+/// A standing candidate confirmed with its root within `come_out_radius`
+/// of the predicted root of a standing track hidden behind someone else is
+/// that track's person, come out from behind them where the prediction did
+/// not go (`starts.rs`' `whose`), and takes the hidden track's id. This is
+/// the radius near the camera (m). Found on
 /// the held-out kiosk's seed 105 (a dancer who crossed behind the striker
 /// and stopped there was predicted on past them, and born again beside the
 /// hidden track when they came out); chosen on the tuning part alone, 24
@@ -122,6 +123,25 @@ const UPRIGHT_EYE_SHARE: f64 = 0.86;
 /// behind the driver (cabin seed 18, count 0.73 -> 0.42). Seated people
 /// are left out for the same reason.
 const COME_OUT_M: f64 = 0.5;
+/// Farther away the come-out radius is this share of the hidden track's
+/// depth, up to COME_OUT_MAX_M: a new track's first fits and a hidden
+/// one's prediction both err in proportion to depth (a root error of 3-6 %
+/// of depth while seen, more while hidden). In street tuning seed 24 a
+/// walker hidden behind two people at 5.3 m came out 0.6 m from the hidden
+/// track's prediction and was born again, the hidden track living on for
+/// 20 frames beside the others (20 duplicate person-frames). Chosen on the
+/// tuning part (street and kiosk 48 seeds, street and kiosk with exact
+/// keypoints 24, moves, cabin with the default and the in-car config,
+/// approach, crossing, crowds 24; `mocapd fit` and `eval` per seed), street
+/// count / ID switches / duplicates: 0.5 m alone 0.958 / 99 / 103 (exact
+/// 0.969 / 30 / 70); a share of 0.15: 0.957 / 98 / 82; 0.2 and 0.25: 0.957
+/// / 96 / 76 (exact 0.973 / 28 / 29), the same capped at 1 or 1.2 m; 0.3:
+/// 0.957 / 98 / 76; the radius growing from 0.5 m at 1 or 2 m/s over the
+/// time hidden (up to 0.2 of depth): 98 / 102, 97 / 99. Every other scene
+/// identical at each. The cap keeps a far person's radius to what a
+/// walker covers in a second of being hidden.
+const COME_OUT_DEPTH_SHARE: f64 = 0.2;
+const COME_OUT_MAX_M: f64 = 1.0;
 /// Fastest a root is predicted to move towards or away from the camera,
 /// m/s (a jog; people cross the view faster than they close on a camera).
 /// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
@@ -275,7 +295,7 @@ pub struct TrackerStats {
     /// `refind`).
     pub refound: u64,
     /// Candidates confirmed as a hidden track's person come out from
-    /// behind someone (COME_OUT_M), under its id.
+    /// behind someone (`come_out_radius`), under its id.
     pub come_out: u64,
     /// Candidates confirmed as a held track's person come back (BACK_M),
     /// under its id.
@@ -902,6 +922,13 @@ fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2], obs: &Observation) ->
 /// camera frame.
 fn root(q: &[f64; NUM_DOFS]) -> DVec3 {
     DVec3::from_slice(&q[dof::TX..=dof::TZ])
+}
+
+/// How far from hidden track `t`'s predicted root a person who comes out
+/// from behind someone may be confirmed and still be them (COME_OUT_M,
+/// COME_OUT_DEPTH_SHARE, COME_OUT_MAX_M), m.
+pub(super) fn come_out_radius(t: &Track) -> f64 {
+    (COME_OUT_DEPTH_SHARE * depth(t)).clamp(COME_OUT_M, COME_OUT_MAX_M)
 }
 
 /// A hidden track moves on at its mean velocity (HIDDEN_VELOCITY_S) without

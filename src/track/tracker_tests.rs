@@ -266,21 +266,8 @@ fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
 /// has such a pass, so the rule is tested on the tracker's state).
 #[test]
 fn a_person_hiding_someone_is_not_them_come_out() {
-    let mut feed = Feed::new();
-    let at = |x: f64| {
-        let mut q = fit::Posture::Standing.pose();
-        (q[dof::TX], q[dof::TZ]) = (x, 6.0);
-        q
-    };
-    for _ in 0..20 {
-        let dets = [at(-1.5), at(1.5)].map(|q| detected(&feed.cam, &q, false));
-        feed.frame(&dets);
-    }
+    let (mut feed, live) = two_tracked(6.0, 1.5);
     let tr = &mut feed.tracker;
-    let live: Vec<usize> = (0..tr.tracks.len())
-        .filter(|&k| tr.tracks[k].active && tr.tracks[k].life.is_confirmed())
-        .collect();
-    assert_eq!(live.len(), 2);
     let (hidden, near) = (live[0], live[1]);
     // The hidden one unmatched, predicted where the other one stands.
     tr.tracks[hidden].q_pred = tr.tracks[near].q;
@@ -294,6 +281,58 @@ fn a_person_hiding_someone_is_not_them_come_out() {
     let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
     behind(tr, other);
     assert_eq!(tr.whose(near), Some((hidden, false)), "come out");
+}
+
+/// Two people standing at depth `z`, `x` m left and right of the axis,
+/// tracked for 20 frames: the feed and their confirmed tracks' slots.
+fn two_tracked(z: f64, x: f64) -> (Feed, Vec<usize>) {
+    let mut feed = Feed::new();
+    let at = |x: f64| {
+        let mut q = fit::Posture::Standing.pose();
+        (q[dof::TX], q[dof::TZ]) = (x, z);
+        q
+    };
+    for _ in 0..20 {
+        let dets = [at(-x), at(x)].map(|q| detected(&feed.cam, &q, false));
+        feed.frame(&dets);
+    }
+    let tr = &feed.tracker;
+    let live: Vec<usize> = (0..tr.tracks.len())
+        .filter(|&k| tr.tracks[k].active && tr.tracks[k].life.is_confirmed())
+        .collect();
+    assert_eq!(live.len(), 2);
+    (feed, live)
+}
+
+/// Two people tracked at depth `z`, one then hidden behind a third slot
+/// and predicted `off` m beside the other: whom the other is taken for.
+fn come_out_at(z: f64, off: f64) -> Option<(usize, bool)> {
+    let (mut feed, live) = two_tracked(z, 0.3 * z);
+    let tr = &mut feed.tracker;
+    let (hidden, near) = (live[0], live[1]);
+    let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
+    tr.tracks[hidden].q_pred = tr.tracks[near].q;
+    tr.tracks[hidden].q_pred[dof::TX] += off;
+    (tr.row_match[hidden], tr.refound[hidden]) = (None, None);
+    tr.tracks[hidden].hidden_by = Some(other);
+    tr.hidden_now[hidden] = Some(other);
+    tr.whose(near).map(|(k, back)| {
+        assert_eq!((k, back), (hidden, false));
+        (k, back)
+    })
+}
+
+/// The come-out radius grows with depth (`come_out_radius`): 0.8 m from a
+/// hidden track's prediction is them come out at 6 m (street tuning seed
+/// 24's walker came out 0.6 m from it at 5.3 m and was born again), not
+/// at 2 m, where 0.5 m still is; beyond the cap (1 m) nobody is.
+#[test]
+fn the_come_out_radius_grows_with_depth() {
+    assert!(come_out_at(6.0, 0.8).is_some(), "0.8 m at 6 m");
+    assert!(come_out_at(6.0, 1.1).is_none(), "1.1 m at 6 m");
+    assert!(come_out_at(2.0, 0.8).is_none(), "0.8 m at 2 m");
+    assert!(come_out_at(2.0, 0.45).is_some(), "0.45 m at 2 m");
+    assert!(come_out_at(9.0, 1.1).is_none(), "1.1 m at 9 m: the cap");
 }
 
 /// People who go out of view at the image's edge and come back (street
