@@ -110,7 +110,12 @@ pub fn anchor(obs: &Observation) -> Option<Anchor> {
 
 /// Number of keypoints seen.
 pub fn seen(obs: &Observation) -> usize {
-    obs.conf.iter().filter(|&&c| c > 0.0).count()
+    seen_from(obs, 0.0)
+}
+
+/// Keypoints seen with confidence `conf` or more.
+pub fn seen_from(obs: &Observation, conf: f64) -> usize {
+    obs.conf.iter().filter(|&&c| c > 0.0 && c >= conf).count()
 }
 
 /// Nose and both shoulders seen.

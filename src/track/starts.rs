@@ -36,11 +36,35 @@ const REFIND_DEPTH_RATIO: f64 = 2.0;
 /// their box (true 5.8 m).
 const REFIND_COVER: f64 = 0.4;
 
+/// A track is started again (`refind`) only from a detection with at least
+/// REFIND_MIN_KEYPOINTS keypoints of REFIND_KEYPOINT_CONF or more: a fresh
+/// pose fitted to the detector's guesses alone can stand anywhere in
+/// depth. In kiosk tuning seed 61 the dancer hidden behind the striker was
+/// detected from 5-7 guesses (confidence 0.1-0.3) and 0-2 surer points;
+/// started again from them, their track went from 4.6 to 6.9 m in a frame
+/// (true 4.2, within REFIND_DEPTH_RATIO of both anchors), coasted there as
+/// hidden, and the dancer was born again beside it (42 duplicate
+/// person-frames, one ID switch, count 0.869). Chosen on the tuning part
+/// (`mocapd fit` and `eval` per seed; kiosk seeds 49-96 count / switches /
+/// duplicates, none before 0.977 / 6 / 49): 4 at 0.2 0.978 / 5 / 7 (seed
+/// 61 0.942 / 0 / 0); 4 at 0.3 0.977 / 6 / 27 (seed 61's dancer was
+/// refused once more, later, and born again); 3 at 0.3 the same; 5 at 0.3
+/// 0.975 / 10 / 39; 6 at 0.3 or 0.5 and 8 at 0.3 worse still, the kiosk
+/// 1-48 too (drifted tracks not found again). At 4 and 0.2 every other
+/// scene's counts identical (street and kiosk 1-48, exact keypoints 1-24,
+/// moves, cabin in both configs, approach, crossing, crowds; the kiosk's
+/// dancers' root 5.42 -> 5.43 % of depth) but street seed 78 (of 49-96:
+/// one switch and one duplicate more). Asked of births as well,
+/// hidden people went uncounted (kiosk 1-48 count 0.969 -> 0.944).
+const REFIND_MIN_KEYPOINTS: usize = 4;
+const REFIND_KEYPOINT_CONF: f64 = 0.2;
+
 impl Tracker {
     /// Gives each confirmed track still unmatched (second chances included)
     /// the unassigned detection that lies over its predicted box
     /// (REFIND_COVER of the smaller box or more), costs at most
-    /// SECOND_CHANCE_GATES gates and could start a track (`may_start`);
+    /// SECOND_CHANCE_GATES gates, could start a track (`may_start`) and
+    /// shows more than guesses (REFIND_MIN_KEYPOINTS);
     /// the pair that costs least first, so a detection over two tracks'
     /// boxes goes to the likelier one.
     /// Seen in the kiosk: a half-hidden dancer's track, matched from a few
@@ -61,6 +85,9 @@ impl Tracker {
                 .filter_map(|i| predicted_box(&self.tracks[i]).map(|b| (i, b)))
                 .flat_map(|(i, b)| (0..nd).map(move |j| (i, b, j)))
                 .filter(|&(_, b, j)| !self.det_taken[j] && self.covers(j, b, REFIND_COVER))
+                .filter(|&(_, _, j)| {
+                    init::seen_from(&self.obs[j], REFIND_KEYPOINT_CONF) >= REFIND_MIN_KEYPOINTS
+                })
                 .map(|(i, _, j)| (i, j, self.cost[i * nd + j]))
                 .filter(|&(_, j, c)| c <= gate && self.may_start(j, nd))
                 .min_by(|a, b| a.2.total_cmp(&b.2));

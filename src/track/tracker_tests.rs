@@ -367,12 +367,14 @@ fn a_still_person_hidden_stays_hidden_while_partly_covered() {
     assert!(r.count_accuracy >= 0.95 && r.id_switches == 0, "{r}");
 }
 
-/// A walker tracked for a second whose track is then put 1.9 times too
-/// far along its line of sight (the drift of a half-seen person's depth):
-/// the gate refuses the next detection, and the track starts again from
-/// it under its own id, near its depth before, with no second track.
-#[test]
-fn a_track_drifted_in_depth_is_found_again_under_its_id() {
+/// A walker (walk scene, seed 1, exact keypoints) tracked for a second
+/// whose track is then put 1.9 times too far along its line of sight (the
+/// drift of a half-seen person's depth), then stepped on the next frame
+/// with all but `sure` of each detection's keypoints turned into guesses
+/// (confidence 0.15, REFIND_KEYPOINT_CONF below): the tracker, the track's
+/// slot, its id and depth before the drift, the ids allocated and the
+/// candidates started before the step.
+fn drifted_walker(sure: usize) -> (Tracker, usize, Option<u32>, f64, u32, u64) {
     let scene = generate(Scenario::Walk, 1, 0.0);
     let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
     let mut tracker = Tracker::new(&cfg);
@@ -391,7 +393,22 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
         t.vel[d] = 0.0;
     }
     let candidates = tracker.stats.candidates;
-    tracker.step(frames[30].t, &frames[30].persons);
+    let mut persons = frames[30].persons.clone();
+    for p in &mut persons {
+        for k in p.keypoints.iter_mut().skip(sure) {
+            k[2] = k[2].min(0.15);
+        }
+    }
+    tracker.step(frames[30].t, &persons);
+    (tracker, i, id, before, ids, candidates)
+}
+
+/// The drifted walker's track: the gate refuses the next detection, and
+/// the track starts again from it under its own id, near its depth before,
+/// with no second track.
+#[test]
+fn a_track_drifted_in_depth_is_found_again_under_its_id() {
+    let (tracker, i, id, before, ids, candidates) = drifted_walker(NUM_KEYPOINTS);
     let t = &tracker.tracks[i];
     assert_eq!(t.life.id(), id, "the same id");
     assert!(t.life.is_confirmed());
@@ -404,6 +421,22 @@ fn a_track_drifted_in_depth_is_found_again_under_its_id() {
     assert_eq!(tracker.stats.candidates, candidates, "no second track");
     assert_eq!(tracker.ids_allocated(), ids);
     assert_eq!(tracker.stats.refound, 1, "{:?}", tracker.stats);
+}
+
+/// Not from guesses (REFIND_MIN_KEYPOINTS): with three keypoints surely
+/// seen and the rest guessed, the drifted track is not started again (it
+/// coasts where it drifted, under its id); with four it is.
+#[test]
+fn a_drifted_track_is_not_started_again_from_guesses() {
+    let (tracker, i, id, before, _, _) = drifted_walker(3);
+    let t = &tracker.tracks[i];
+    assert_eq!(tracker.stats.refound, 0, "{:?}", tracker.stats);
+    assert_eq!(t.life.id(), id);
+    assert!(depth(t) > 1.7 * before, "{:.2} m", depth(t));
+    let (tracker, i, id, before, _, _) = drifted_walker(4);
+    assert_eq!(tracker.stats.refound, 1, "{:?}", tracker.stats);
+    assert_eq!(tracker.tracks[i].life.id(), id);
+    assert!((depth(&tracker.tracks[i]) / before - 1.0).abs() < 0.1);
 }
 
 /// Kiosk seeds 7 and 12 (tuning part): the dancer half hidden behind the
