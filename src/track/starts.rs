@@ -38,10 +38,14 @@ const REFIND_COVER: f64 = 0.4;
 
 /// A track is started again (`refind`) only from a detection with at least
 /// REFIND_MIN_KEYPOINTS keypoints of REFIND_KEYPOINT_CONF or more: a fresh
-/// pose fitted to the detector's guesses alone can stand anywhere in
-/// depth. In kiosk tuning seed 61 the dancer hidden behind the striker was
-/// detected from 5-7 guesses (confidence 0.1-0.3) and 0-2 surer points;
-/// started again from them, their track went from 4.6 to 6.9 m in a frame
+/// pose fitted to a few faint points (the detector's guesses of hidden
+/// ones) can stand anywhere in depth. The bar lies inside the guesses'
+/// range, not above it: the sim's guesses score 0.1-0.3 (and lie 3 noise
+/// widths off), points seen 0.55-0.98, so a detection passes with four
+/// points seen or guessed with some confidence; four surely seen (0.3,
+/// below) refused a refind the kiosk needed. In kiosk tuning seed 61 the
+/// dancer hidden behind the striker was detected from 5-7 guesses
+/// (confidence 0.1-0.3) and 0-2 surer points; started again from them, their track went from 4.6 to 6.9 m in a frame
 /// (true 4.2, within REFIND_DEPTH_RATIO of both anchors), coasted there as
 /// hidden, and the dancer was born again beside it (42 duplicate
 /// person-frames, one ID switch, count 0.869). Chosen on the tuning part
@@ -64,7 +68,7 @@ impl Tracker {
     /// the unassigned detection that lies over its predicted box
     /// (REFIND_COVER of the smaller box or more), costs at most
     /// SECOND_CHANCE_GATES gates, could start a track (`may_start`) and
-    /// shows more than guesses (REFIND_MIN_KEYPOINTS);
+    /// shows more than a few faint points (REFIND_MIN_KEYPOINTS);
     /// the pair that costs least first, so a detection over two tracks'
     /// boxes goes to the likelier one.
     /// Seen in the kiosk: a half-hidden dancer's track, matched from a few
