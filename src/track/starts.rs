@@ -45,10 +45,11 @@ const REFIND_COVER: f64 = 0.4;
 /// points seen or guessed with some confidence; four surely seen (0.3,
 /// below) refused a refind the kiosk needed. In kiosk tuning seed 61 the
 /// dancer hidden behind the striker was detected from 5-7 guesses
-/// (confidence 0.1-0.3) and 0-2 surer points; started again from them, their track went from 4.6 to 6.9 m in a frame
-/// (true 4.2, within REFIND_DEPTH_RATIO of both anchors), coasted there as
-/// hidden, and the dancer was born again beside it (42 duplicate
-/// person-frames, one ID switch, count 0.869). Chosen on the tuning part
+/// (confidence 0.1-0.3) and 0-2 surer points; started again from them,
+/// their track went from 4.6 to 6.9 m in a frame (true 4.2, within
+/// REFIND_DEPTH_RATIO of both anchors), coasted there as hidden, and the
+/// dancer was born again beside it (42 duplicate person-frames, one ID
+/// switch, count 0.869). Chosen on the tuning part
 /// (`mocapd fit` and `eval` per seed; kiosk seeds 49-96 count / switches /
 /// duplicates, none before 0.977 / 6 / 49): 4 at 0.2 0.978 / 5 / 7 (seed
 /// 61 0.942 / 0 / 0); 4 at 0.3 0.977 / 6 / 27 (seed 61's dancer was
@@ -58,8 +59,10 @@ const REFIND_COVER: f64 = 0.4;
 /// scene's counts identical (street and kiosk 1-48, exact keypoints 1-24,
 /// moves, cabin in both configs, approach, crossing, crowds; the kiosk's
 /// dancers' root 5.42 -> 5.43 % of depth) but street seed 78 (of 49-96:
-/// one switch and one duplicate more). Asked of births as well,
-/// hidden people went uncounted (kiosk 1-48 count 0.969 -> 0.944).
+/// one switch and one duplicate more). Asked of births as well, hidden
+/// people went uncounted (kiosk 1-48 count 0.969 -> 0.944). Held-out
+/// (README, "Tracks found again"): noisy rows unchanged, kiosk-held with
+/// exact keypoints (whose guesses lie on the hidden points) worse.
 const REFIND_MIN_KEYPOINTS: usize = 4;
 const REFIND_KEYPOINT_CONF: f64 = 0.2;
 
@@ -144,8 +147,9 @@ impl Tracker {
     /// whether it is one come back into view: a standing track not matched
     /// this frame, the nearest of those missed behind someone since their
     /// last hit, lastly (this frame, if hidden now) behind someone other
-    /// than `i`, with their predicted root within `come_out_radius` of `i`'s (a
-    /// person who hides another as they pass is not the one hidden); else
+    /// than `i`, with their predicted root within `come_out_radius` of
+    /// `i`'s (a person who hides another as they pass is not the one
+    /// hidden); else
     /// the nearest of those held (`away`: gone out of view, or lost in
     /// view) whose root, or where their hold began, lies within BACK_M of
     /// it (a person lost in view may have moved on, as the held track
