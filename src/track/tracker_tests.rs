@@ -269,18 +269,22 @@ fn a_person_hiding_someone_is_not_them_come_out() {
     let (mut feed, live) = two_tracked(6.0, 1.5);
     let tr = &mut feed.tracker;
     let (hidden, near) = (live[0], live[1]);
-    // The hidden one unmatched, predicted where the other one stands.
-    tr.tracks[hidden].q_pred = tr.tracks[near].q;
-    (tr.row_match[hidden], tr.refound[hidden]) = (None, None);
-    let behind = |tr: &mut Tracker, k: usize| {
-        tr.tracks[hidden].hidden_by = Some(k);
-        tr.hidden_now[hidden] = Some(k);
-    };
-    behind(tr, near);
+    // The hidden one predicted where the other one stands.
+    let at = tr.tracks[near].q;
+    hide(tr, hidden, near, at);
     assert_eq!(tr.whose(near), None, "hidden behind them: not them");
     let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
-    behind(tr, other);
+    hide(tr, hidden, other, at);
     assert_eq!(tr.whose(near), Some((hidden, false)), "come out");
+}
+
+/// Track `hidden` unmatched this frame, hidden behind the track in slot
+/// `behind`, predicted at `q`.
+fn hide(tr: &mut Tracker, hidden: usize, behind: usize, q: [f64; NUM_DOFS]) {
+    tr.tracks[hidden].q_pred = q;
+    (tr.row_match[hidden], tr.refound[hidden]) = (None, None);
+    tr.tracks[hidden].hidden_by = Some(behind);
+    tr.hidden_now[hidden] = Some(behind);
 }
 
 /// Two people standing at depth `z`, `x` m left and right of the axis,
@@ -305,21 +309,22 @@ fn two_tracked(z: f64, x: f64) -> (Feed, Vec<usize>) {
 }
 
 /// Two people tracked at depth `z`, one then hidden behind a third slot
-/// and predicted `off` m beside the other: whom the other is taken for.
-fn come_out_at(z: f64, off: f64) -> Option<(usize, bool)> {
+/// and predicted `off` m beside the other: whether the other is taken for
+/// them come out (and for nobody else).
+fn comes_out_at(z: f64, off: f64) -> bool {
     let (mut feed, live) = two_tracked(z, 0.3 * z);
     let tr = &mut feed.tracker;
     let (hidden, near) = (live[0], live[1]);
     let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
-    tr.tracks[hidden].q_pred = tr.tracks[near].q;
-    tr.tracks[hidden].q_pred[dof::TX] += off;
-    (tr.row_match[hidden], tr.refound[hidden]) = (None, None);
-    tr.tracks[hidden].hidden_by = Some(other);
-    tr.hidden_now[hidden] = Some(other);
-    tr.whose(near).map(|(k, back)| {
-        assert_eq!((k, back), (hidden, false));
-        (k, back)
-    })
+    let mut at = tr.tracks[near].q;
+    at[dof::TX] += off;
+    hide(tr, hidden, other, at);
+    let whose = tr.whose(near);
+    assert!(
+        whose.is_none() || whose == Some((hidden, false)),
+        "{whose:?}"
+    );
+    whose.is_some()
 }
 
 /// The come-out radius grows with depth (`come_out_radius`): 0.8 m from a
@@ -328,11 +333,11 @@ fn come_out_at(z: f64, off: f64) -> Option<(usize, bool)> {
 /// at 2 m, where 0.5 m still is; beyond the cap (1 m) nobody is.
 #[test]
 fn the_come_out_radius_grows_with_depth() {
-    assert!(come_out_at(6.0, 0.8).is_some(), "0.8 m at 6 m");
-    assert!(come_out_at(6.0, 1.1).is_none(), "1.1 m at 6 m");
-    assert!(come_out_at(2.0, 0.8).is_none(), "0.8 m at 2 m");
-    assert!(come_out_at(2.0, 0.45).is_some(), "0.45 m at 2 m");
-    assert!(come_out_at(9.0, 1.1).is_none(), "1.1 m at 9 m: the cap");
+    assert!(comes_out_at(6.0, 0.8), "0.8 m at 6 m");
+    assert!(!comes_out_at(6.0, 1.1), "1.1 m at 6 m");
+    assert!(!comes_out_at(2.0, 0.8), "0.8 m at 2 m");
+    assert!(comes_out_at(2.0, 0.45), "0.45 m at 2 m");
+    assert!(!comes_out_at(9.0, 1.1), "1.1 m at 9 m: the cap");
 }
 
 /// People who go out of view at the image's edge and come back (street
