@@ -1060,3 +1060,7 @@ fn mirrored(o: &Observation) -> Observation {
 #[cfg(test)]
 #[path = "tracker_tests.rs"]
 mod tests;
+
+#[cfg(test)]
+#[path = "occlusion_tests.rs"]
+mod occlusion_tests;

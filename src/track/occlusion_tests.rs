@@ -1,0 +1,440 @@
+//! The tracker's tests of occlusion and re-identification: a person hidden
+//! behind another and the velocity they coast at, coming out where the
+//! hidden track's prediction did not go and the radius that allows, a
+//! person hiding someone not taken for them, a drifted track found again
+//! (and not from guesses), the velocity's decay behind someone, dancers
+//! found again rather than doubled, runners behind someone followed in
+//! depth, and people lost in view and seen again. Helpers shared with the
+//! other tracker tests are in `tracker_tests.rs`.
+
+use super::tests::{detected, kiosk, run, run_at, scored, Feed};
+use super::*;
+use crate::sim::{generate, Part, Scenario};
+
+/// The kiosk's dancer is hidden behind the striker in front of them for
+/// stretches longer than death_s: kept while hidden and taken back under
+/// the same id (seed 2), by the second chance where the gated
+/// assignment does not, they are counted throughout. The second chance's
+/// seed moves as the fit does (seed 6, then 13 since the trunk's robust
+/// prior, now seed 38 with exact keypoints since the limbs' robust
+/// acceleration prior: without second chances it has 2 switches and 11
+/// duplicate person-frames, count 0.675 -> 0.644). At the default
+/// `fit.accel_depth` (0.25) this also needs the dancer, while
+/// partly behind the striker, to keep the depth's full acceleration
+/// weight: without it their fits from 5-6 keypoints moved in depth, the
+/// velocity coasted the hidden track away and a new id was born (one
+/// switch each in seeds 2 and 6). Without keeping hidden tracks
+/// (`occlusion_s = 0`, and `away_s = 0` so that the track lost is not
+/// held unlisted either) seed 2 has a switch and counts 0.947 (0.969
+/// with).
+#[test]
+fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
+    let (kept, stats) = kiosk(2, "");
+    let (dropped, _) = kiosk(2, "[tracking]\nocclusion_s = 0.0\naway_s = 0.0");
+    assert!(stats.hidden > 10, "{stats:?}");
+    assert!(
+        kept.count_accuracy >= 0.96 && kept.id_switches == 0,
+        "{kept}"
+    );
+    assert!(
+        dropped.count_accuracy < kept.count_accuracy - 0.01 && dropped.id_switches > 0,
+        "without it: {dropped}"
+    );
+    assert!(kept.precision > 0.99, "no duplicate: {kept}");
+    let (kept, stats) = run_at(Scenario::Kiosk(Part::Tune), 38, 0.0, "");
+    assert!(
+        stats.second_chances > 0 && kept.id_switches == 0,
+        "{stats:?} {kept}"
+    );
+    assert!(kept.precision > 0.99, "no duplicate: {kept}");
+}
+
+/// A hidden track coasts at its root's mean velocity (HIDDEN_VELOCITY_S),
+/// not at the last fits' smoothed one, and never along its line of sight.
+#[test]
+fn a_hidden_track_coasts_at_its_mean_velocity_across_the_line_of_sight() {
+    let scene = generate(Scenario::Walk, 1, 0.0);
+    let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+    let mut t = Tracker::new(&cfg).tracks[0].clone();
+    t.q[dof::TX..=dof::TZ].copy_from_slice(&[3.0, 0.0, 4.0]);
+    t.vel[dof::TX..=dof::TZ].copy_from_slice(&[-1.1, 0.0, 0.0]);
+    t.vel_mean = DVec3::new(0.3, 0.1, 0.4);
+    hide_velocity(&mut t, 0.1);
+    // The ray is (0.6, 0, 0.8): the mean's 0.5 m/s along it is dropped.
+    let across = DVec3::new(0.0, 0.1, 0.0);
+    assert!((t.vel_mean - across).length() < 1e-12, "{}", t.vel_mean);
+    assert!((root(&t.vel) - across).length() < 1e-12);
+    let pred = root(&t.q_pred);
+    assert!(
+        (pred - DVec3::new(3.0, 0.01, 4.0)).length() < 1e-12,
+        "{pred}"
+    );
+}
+
+/// Kiosk seeds 16 and 19 (tuning part): the dancer behind the striker,
+/// fitted from a few keypoints just before being hidden, had their
+/// track's velocity raised to 1.1 m/s while dancing in place; coasting at
+/// it, the hidden track left them (seed 16: it died and the dancer went
+/// uncounted for 2.6 s, count 0.775, one switch; seed 19: the dancer was
+/// born again beside it, 19 duplicate person-frames and 2 switches).
+/// Coasting at the mean velocity across the line of sight, one track
+/// keeps them.
+#[test]
+fn a_dancer_hidden_after_a_few_half_seen_fits_is_kept_where_they_dance() {
+    for seed in [16, 19] {
+        let (r, stats) = kiosk(seed, "");
+        assert!(stats.hidden > 10, "seed {seed}: {stats:?}");
+        assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
+        assert!(r.id_switches <= 1, "seed {seed}: {r}");
+        assert!(r.count_accuracy >= 0.98, "seed {seed}: {r}");
+    }
+}
+
+/// People who come out from behind someone where their hidden track's
+/// prediction did not go (tuning part, exact keypoints: kiosk seed 21)
+/// are confirmed under the hidden track's id, not as a second track
+/// beside it (before: 42 duplicate person-frames, 2 switches). The
+/// kiosk's dancer is found again (`refind`, since REFIND_COVER 0.4)
+/// before a track is born on them, or comes out, as the fit has it
+/// (refound since the limbs' robust acceleration prior; come out without
+/// refind); with neither, 42 duplicate person-frames and a switch. (Street
+/// seed 16's walker came out until the walkers' floors were levelled; no
+/// street tuning seed 1-48 has a come-out since, noisy or exact.)
+#[test]
+fn a_person_come_out_where_their_hidden_track_did_not_keeps_their_id() {
+    let (r, stats) = run_at(Scenario::Kiosk(Part::Tune), 21, 0.0, "");
+    assert!(stats.refound + stats.come_out > 0, "{stats:?}");
+    assert_eq!(r.duplicates, 0, "{r}");
+    assert!(r.id_switches <= 1, "{r}");
+}
+
+/// A standing candidate confirmed where a standing track hidden behind
+/// someone is predicted is that person come out (`whose`), unless the
+/// track is hidden behind the candidate itself: a person who hides
+/// another as they pass is not the one hidden (street seed 18's walker,
+/// 0.35 m from the hidden player, took their id before that rule: one
+/// switch more; since the walkers' floors were levelled no tuning scene
+/// has such a pass, so the rule is tested on the tracker's state).
+#[test]
+fn a_person_hiding_someone_is_not_them_come_out() {
+    let (mut feed, live) = two_tracked(6.0, 1.5);
+    let tr = &mut feed.tracker;
+    let (hidden, near) = (live[0], live[1]);
+    // The hidden one predicted where the other one stands.
+    let at = tr.tracks[near].q;
+    hide(tr, hidden, near, at);
+    assert_eq!(tr.whose(near), None, "hidden behind them: not them");
+    let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
+    hide(tr, hidden, other, at);
+    assert_eq!(tr.whose(near), Some((hidden, false)), "come out");
+}
+
+/// Track `hidden` unmatched this frame, hidden behind the track in slot
+/// `behind`, predicted at `q`.
+fn hide(tr: &mut Tracker, hidden: usize, behind: usize, q: [f64; NUM_DOFS]) {
+    tr.tracks[hidden].q_pred = q;
+    (tr.row_match[hidden], tr.refound[hidden]) = (None, None);
+    tr.tracks[hidden].hidden_by = Some(behind);
+    tr.hidden_now[hidden] = Some(behind);
+}
+
+/// Two people standing at depth `z`, `x` m left and right of the axis,
+/// tracked for 20 frames: the feed and their confirmed tracks' slots.
+fn two_tracked(z: f64, x: f64) -> (Feed, Vec<usize>) {
+    let mut feed = Feed::new();
+    let at = |x: f64| {
+        let mut q = fit::Posture::Standing.pose();
+        (q[dof::TX], q[dof::TZ]) = (x, z);
+        q
+    };
+    for _ in 0..20 {
+        let dets = [at(-x), at(x)].map(|q| detected(&feed.cam, &q, false));
+        feed.frame(&dets);
+    }
+    let tr = &feed.tracker;
+    let live: Vec<usize> = (0..tr.tracks.len())
+        .filter(|&k| tr.tracks[k].active && tr.tracks[k].life.is_confirmed())
+        .collect();
+    assert_eq!(live.len(), 2);
+    (feed, live)
+}
+
+/// Two people tracked at depth `z`, one then hidden behind a third slot
+/// and predicted `off` m beside the other: whether the other is taken for
+/// them come out (and for nobody else).
+fn comes_out_at(z: f64, off: f64) -> bool {
+    let (mut feed, live) = two_tracked(z, 0.3 * z);
+    let tr = &mut feed.tracker;
+    let (hidden, near) = (live[0], live[1]);
+    let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
+    let mut at = tr.tracks[near].q;
+    at[dof::TX] += off;
+    hide(tr, hidden, other, at);
+    let whose = tr.whose(near);
+    assert!(
+        whose.is_none() || whose == Some((hidden, false)),
+        "{whose:?}"
+    );
+    whose.is_some()
+}
+
+/// The come-out radius grows with depth (`come_out_radius`): 0.8 m from a
+/// hidden track's prediction is them come out at 6 m (street tuning seed
+/// 24's walker came out 0.6 m from it at 5.3 m and was born again), not
+/// at 2 m, where 0.5 m still is; beyond the cap (1 m) nobody is.
+#[test]
+fn the_come_out_radius_grows_with_depth() {
+    assert!(comes_out_at(6.0, 0.8), "0.8 m at 6 m");
+    assert!(!comes_out_at(6.0, 1.1), "1.1 m at 6 m");
+    assert!(!comes_out_at(2.0, 0.8), "0.8 m at 2 m");
+    assert!(comes_out_at(2.0, 0.45), "0.45 m at 2 m");
+    assert!(!comes_out_at(9.0, 1.1), "1.1 m at 9 m: the cap");
+}
+
+/// People who go out of view at the image's edge and come back (street
+/// seed 48, tuning part: five returns; seed 12's three until the walkers'
+/// floors were levelled) are confirmed again under their ids (`whose`)
+/// where they return within `away_s` of leaving: no ID switch where each
+/// return was one (5); no duplicates. With `away_s = 0` nobody is held.
+#[test]
+fn a_person_come_back_into_view_keeps_their_id() {
+    let (r, stats) = run(Scenario::Street(Part::Tune), 48, "");
+    assert!(stats.come_back > 0 && stats.away > 0, "{stats:?}");
+    assert!(r.id_switches <= 1 && r.duplicates == 0, "{r}");
+    let (r, stats) = run(
+        Scenario::Street(Part::Tune),
+        48,
+        "[tracking]\naway_s = 0.0\n",
+    );
+    assert_eq!((stats.come_back, stats.away), (0, 0), "{stats:?}");
+    assert!(r.id_switches >= 3, "{r}");
+}
+
+/// A still person hidden behind someone stays hidden while any of them is
+/// covered (HIDDEN_STILL_SPEED): in the cabin with the default config
+/// (tuning seed 4) the rear passenger's hidden track was lost once the
+/// front passenger's detection covered a little less than half of it, and
+/// the passenger went uncounted for the last 2.7 s (count 0.503, one
+/// switch).
+#[test]
+fn a_still_person_hidden_stays_hidden_while_partly_covered() {
+    let (r, stats) = run(Scenario::Cabin(Part::Tune), 4, "");
+    assert!(stats.hidden > 0, "{stats:?}");
+    assert!(r.count_accuracy >= 0.95 && r.id_switches == 0, "{r}");
+}
+
+/// A walker (walk scene, seed 1, exact keypoints) tracked for a second
+/// whose track is then put 1.9 times too far along its line of sight (the
+/// drift of a half-seen person's depth), then stepped on the next frame
+/// with all but `sure` of each detection's keypoints turned into guesses
+/// (confidence 0.15, REFIND_KEYPOINT_CONF below): the tracker, the track's
+/// slot, its id and depth before the drift, the ids allocated and the
+/// candidates started before the step.
+fn drifted_walker(sure: usize) -> (Tracker, usize, Option<u32>, f64, u32, u64) {
+    let scene = generate(Scenario::Walk, 1, 0.0);
+    let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+    let mut tracker = Tracker::new(&cfg);
+    let frames = &scene.detections;
+    for f in &frames[..30] {
+        tracker.step(f.t, &f.persons);
+    }
+    let i = (0..tracker.tracks.len())
+        .find(|&i| tracker.tracks[i].active && tracker.tracks[i].life.is_confirmed())
+        .expect("someone is tracked");
+    let (id, before) = (tracker.tracks[i].life.id(), depth(&tracker.tracks[i]));
+    let ids = tracker.ids_allocated();
+    let t = &mut tracker.tracks[i];
+    for d in dof::TX..=dof::TZ {
+        t.q[d] *= 1.9;
+        t.vel[d] = 0.0;
+    }
+    let candidates = tracker.stats.candidates;
+    let mut persons = frames[30].persons.clone();
+    for p in &mut persons {
+        for k in p.keypoints.iter_mut().skip(sure) {
+            k[2] = k[2].min(0.15);
+        }
+    }
+    tracker.step(frames[30].t, &persons);
+    (tracker, i, id, before, ids, candidates)
+}
+
+/// The drifted walker's track: the gate refuses the next detection, and
+/// the track starts again from it under its own id, near its depth before,
+/// with no second track.
+#[test]
+fn a_track_drifted_in_depth_is_found_again_under_its_id() {
+    let (tracker, i, id, before, ids, candidates) = drifted_walker(NUM_KEYPOINTS);
+    let t = &tracker.tracks[i];
+    assert_eq!(t.life.id(), id, "the same id");
+    assert!(t.life.is_confirmed());
+    let after = depth(t);
+    assert!(
+        (after / before - 1.0).abs() < 0.1,
+        "depth {before:.2} m, put at {:.2}, found again at {after:.2}",
+        before * 1.9
+    );
+    assert_eq!(tracker.stats.candidates, candidates, "no second track");
+    assert_eq!(tracker.ids_allocated(), ids);
+    assert_eq!(tracker.stats.refound, 1, "{:?}", tracker.stats);
+}
+
+/// Not from guesses (REFIND_MIN_KEYPOINTS): with three keypoints surely
+/// seen and the rest guessed, the drifted track is not started again (it
+/// coasts where it drifted, under its id); with four it is.
+#[test]
+fn a_drifted_track_is_not_started_again_from_guesses() {
+    let (tracker, i, id, before, _, _) = drifted_walker(3);
+    let t = &tracker.tracks[i];
+    assert_eq!(tracker.stats.refound, 0, "{:?}", tracker.stats);
+    assert_eq!(t.life.id(), id);
+    assert!(depth(t) > 1.7 * before, "{:.2} m", depth(t));
+    let (tracker, i, id, before, _, _) = drifted_walker(4);
+    assert_eq!(tracker.stats.refound, 1, "{:?}", tracker.stats);
+    assert_eq!(tracker.tracks[i].life.id(), id);
+    assert!((depth(&tracker.tracks[i]) / before - 1.0).abs() < 0.1);
+}
+
+/// Kiosk seeds 7 and 12 (tuning part): the dancer half hidden behind the
+/// striker is matched from 9-14 keypoints while their track drifts 2 m
+/// too far within a second; refused by the gate, it was born again beside
+/// itself (seed 7: 4 ID switches and 18 duplicate person-frames; seed 12:
+/// 1 and 5). Found again, it keeps its id with no duplicate. Since an
+/// overlapped track's velocity decays (OVERLAPPED_VELOCITY_KEEP),
+/// seed 12's drift stays within the gate and needs no refind; since the
+/// trunk's robust prior neither does seed 7's (no switch, count 0.953).
+/// Seed 21 holds a refind (seed 18 did before the limbs' robust
+/// acceleration prior): without it 2 switches and 41 duplicate
+/// person-frames, with it none.
+#[test]
+fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
+    for (seed, switches, refinds) in [(21, 0, true), (7, 0, false), (12, 0, false)] {
+        let (r, stats) = kiosk(seed, "");
+        assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
+        assert!(r.id_switches <= switches, "seed {seed}: {r}");
+        assert!(r.count_accuracy >= 0.94, "seed {seed}: {r}");
+        assert!(!refinds || stats.refound > 0, "seed {seed}: {stats:?}");
+    }
+}
+
+/// Kiosk seed 36 (tuning part): the dancer comes out from behind the
+/// striker with arms out; their detection's box covered 0.47 of the
+/// hidden track's predicted box (limbs held still), short of half, so
+/// `refind` did not try it and a second track was born on them (2 ID
+/// switches, 10 duplicate person-frames). From REFIND_COVER (0.4) on, the
+/// hidden track takes them back. Since the knees' robust prior seed 36's
+/// dancer is no longer lost (no refind, no switch, count 0.992); seed 16
+/// holds such a refind: with REFIND_COVER at 0.5 its dancer is not taken
+/// back and goes uncounted (count 0.908), at 0.4 one track keeps them.
+#[test]
+fn a_dancer_come_out_with_arms_out_is_found_again_not_doubled() {
+    let (r, stats) = kiosk(16, "");
+    assert!(stats.refound > 0, "{stats:?}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+    assert!(r.count_accuracy >= 0.99, "{r}");
+}
+
+/// Kiosk seed 10: the dancer behind the striker, matched from 7-17
+/// keypoints, drifted from 4.3 to 7.1 m in 0.9 s (true 4.4-4.9 m), and
+/// later the gate refused the track and the dancer was born again (one
+/// switch, count 0.983). With the overlapped track's radial velocity
+/// decaying, one track followed the dancer throughout, until the scene
+/// hid the faces of heads turned away (2026-12-20): the dancer, turned
+/// away behind the striker, was then seen as 7-10 keypoints above the
+/// striker's head, arms raised, which the track's arms did not follow
+/// (held by the joints' acceleration prior); its cost crept past the
+/// gate (0.7 -> 1.4), it died and the dancer was born again (one switch,
+/// 5 duplicate person-frames, count 0.981). With the prior at half its
+/// weight (ACCEL_ROTATION 10 -> 7) the arms follow and one track keeps
+/// the dancer (count 0.994). The drift stays out: the dancer's root
+/// error is 12.9 % of depth (8.6 % before, with the reborn track); the
+/// runaway was 60 %.
+#[test]
+fn a_half_hidden_dancers_drift_in_depth_runs_out_under_one_id() {
+    let (r, _) = kiosk(10, "");
+    assert_eq!(r.id_switches, 0, "{r}");
+    assert_eq!(r.duplicates, 0, "{r}");
+    assert!(r.count_accuracy >= 0.99, "{r}");
+    let dancer = scored(&r, "dance");
+    assert!(dancer.root_err_pct < 15.0, "{r}");
+}
+
+/// Street seed 46 (tuning part; seed 2 until the walkers' floors were
+/// levelled): the runner, often partly behind a nearer person while head
+/// and torso show, was fitted with the depth's full acceleration weight
+/// whenever their predicted box met that person's detection, and trailed
+/// the truth in depth (their root 12.17 % of depth off). Fitted from 6
+/// keypoints or more, their size is their own (SIZED_MIN_KEYPOINTS): 4.16 %.
+#[test]
+fn a_runner_partly_behind_someone_keeps_up_in_depth() {
+    let (r, _) = run(Scenario::Street(Part::Tune), 46, "");
+    let runner = scored(&r, "run");
+    assert!(runner.root_err_pct < 8.0, "{r}");
+}
+
+/// Street seed 26 (tuning part): the runner, turning back to their spot
+/// in the clear, was fitted in depth where their prediction took them,
+/// at the speed they had run across the view, and trailed the truth
+/// (their root 8.25 % of depth off). Moving where they face
+/// (`heading`), their radial velocity turns with them: 5.27 % (3.56 with
+/// the rule's gate at 120 degrees off the facing instead of 45).
+#[test]
+fn a_runner_turning_towards_the_camera_is_followed_in_depth() {
+    let (r, _) = run(Scenario::Street(Part::Tune), 26, "");
+    let runner = scored(&r, "run");
+    assert!(runner.root_err_pct < 6.5, "{r}");
+}
+
+/// A standing person the detector loses in view is unlisted after
+/// `death_s` and held (`hold`); seen again there, they are confirmed under
+/// their id with no event. Lost for good, their `left` comes `away_s`
+/// after they were last seen.
+#[test]
+fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
+    let mut feed = Feed::new();
+    for _ in 0..10 {
+        feed.step(0.0, false);
+    }
+    let id = feed.live().life.id().expect("confirmed");
+    let mut events = Vec::new();
+    let gap = |feed: &mut Feed, frames: usize, events: &mut Vec<Event>| {
+        for _ in 0..frames {
+            feed.frame(&[]);
+            events.extend_from_slice(feed.tracker.events());
+        }
+    };
+    gap(&mut feed, 15, &mut events);
+    assert_eq!(feed.tracker.confirmed().count(), 0, "unlisted at death_s");
+    assert!(events.is_empty(), "{events:?}");
+    for _ in 0..3 {
+        feed.step(0.0, false);
+        events.extend_from_slice(feed.tracker.events());
+    }
+    let back: Vec<_> = feed.tracker.confirmed().map(|t| t.life.id()).collect();
+    assert_eq!(back, [Some(id)]);
+    assert!(events.is_empty(), "{events:?}");
+    assert_eq!(feed.tracker.stats.come_back, 1);
+    // Unlisted at 0.25 s, held until 3 s after last seen: then left.
+    gap(&mut feed, 88, &mut events);
+    assert!(events.is_empty(), "{events:?}");
+    gap(&mut feed, 3, &mut events);
+    assert_eq!(events, [Event::Left { id }]);
+}
+
+/// Kiosk tuning seeds 28 and 43: the dancer, lost behind the striker (not
+/// hidden: their half-seen fits gave the track more than
+/// HIDDEN_MAX_SPEED), is held while lost and coasts on at its mean
+/// velocity; they stayed, and were seen again 2.3 s later 1.4 m from
+/// where the hold began but 2 m from the coasted track: a new id. Taken
+/// back where either lies within BACK_M, they keep their id. (Seed 28 no
+/// longer serves since SIZED_MIN_KEYPOINTS: its dancer's hold began 1.55
+/// m from where their new track was fitted on their return, that fit 1 m
+/// too far; just outside BACK_M, one switch, the count as it was. Seed
+/// 43's dancer is no longer lost since the limbs' robust acceleration
+/// prior; seed 17's is, twice: without coming back 2 switches.)
+#[test]
+fn a_dancer_lost_in_view_and_seen_again_where_they_stood_keeps_their_id() {
+    let (r, stats) = kiosk(17, "");
+    assert!(stats.come_back > 0, "{stats:?}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+}
