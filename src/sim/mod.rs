@@ -7,12 +7,15 @@
 //! `bvh` reads motion capture files, `mocap` turns a clip into COCO
 //! keypoints of a person of a given stature, `clips` holds the bundled
 //! clips (keypoint tracks, their classes, tuning and held-out parts), and
-//! `performer` places one in a scene (for scenes of real motion); `moves`
-//! scripts what the clips lack (sitting, kicking, crouching, turning on the
-//! spot) and `cabin` the car's occupants, seats and occluders.
+//! `performer` places one in a scene (for scenes of real motion), `cast`
+//! draws a scene's performers and keeps them from walking through one
+//! another; `moves` scripts what the clips lack (sitting, kicking,
+//! crouching, turning on the spot) and `cabin` the car's occupants, seats
+//! and occluders.
 
 pub mod bvh;
 mod cabin;
+mod cast;
 pub mod clips;
 pub mod eval;
 pub mod mocap;

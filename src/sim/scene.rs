@@ -1,7 +1,7 @@
 //! Synthetic multi-person scenes with ground truth. Owns the simulated people
 //! (bodies with individual proportions, gait, gestures, placement on the
-//! floor; and the performers of real motion, their bodies and clips drawn
-//! from the seed) and the simulated 2D detector (pixel noise scaled to the person's
+//! floor; the performers of real motion come from `cast`) and the
+//! simulated 2D detector (pixel noise scaled to the person's
 //! size, dropped keypoints, occlusion by nearer people, the face of a head
 //! turned away, left/right swaps, ghost detections), all deterministic from
 //! the seed.
@@ -10,10 +10,11 @@
 //! from the seed alone, so the truth of a scenario does not depend on the
 //! noise level; the detector has its own stream.
 
-use super::clips::{self, Class, Part};
-use super::performer::{Performer, Steer};
+use super::cast;
+use super::clips::Class;
+use super::performer::Performer;
 pub use super::Scenario;
-use super::{angles, Act, Script, FPS};
+use super::{angles, Script, FPS};
 use crate::body::skeleton::{dof, Pose, Skeleton, NUM_DOFS};
 use crate::body::BodyDims;
 use crate::camera::{Camera, Floor};
@@ -215,9 +216,6 @@ impl Actor {
     }
 }
 
-/// The longest piece of a clip a performer plays before steering again, s.
-const PIECE_S: f64 = 2.5;
-
 /// A person of the scripted moves (`moves`) or of the cabin (`cabin`),
 /// who owns their motion and placement.
 pub trait Figure {
@@ -242,40 +240,6 @@ enum Person {
 }
 
 impl Person {
-    /// A performer of `act` in a scene of `duration` s, their clips drawn
-    /// from `part` (and their stature, first clip and heading) by `rng`.
-    fn performing(act: &Act, part: Part, duration: f64, rng: &mut SmallRng) -> Person {
-        // Segments 5 % off the tables (1 SD, as people are), breadths and
-        // the head 7 %.
-        let sd = [0.05, 0.05, 0.05, 0.05, 0.05, 0.07, 0.07, 0.07];
-        let f = sd.map(|s: f64| (1.0 + s * normal(rng)).clamp(1.0 - 2.5 * s, 1.0 + 2.5 * s));
-        let dims = BodyDims::from_stature(rng.random_range(1.55..1.95)).scaled(&f);
-        let stature = dims.stature;
-        let pool = clips::of(act.class, part);
-        let yaw = (act.yaw_deg + rng.random_range(-30.0..30.0)).to_radians();
-        let steer = Steer {
-            spot: DVec2::new(act.spot.0, act.spot.1),
-            radius: act.radius,
-            max_turn: act.max_turn,
-        };
-        // Pieces of at most PIECE_S from a random point of a random clip:
-        // the steering acts between pieces, so a dancer's leaps do not
-        // carry them out of the scene, and two seeds differ even on a
-        // one-clip pool.
-        let next = || {
-            let m = pool[rng.random_range(0..pool.len())].motion(stature);
-            let m = m.with_body(&dims);
-            let s = m.frames.len() as f64 / m.fps;
-            let from = rng.random_range(0.0..=(s - PIECE_S).max(0.0));
-            m.span(from, from + PIECE_S)
-        };
-        Person::Performing {
-            performer: Performer::chain(next, yaw, steer, act.start, duration),
-            stature,
-            class: act.class,
-        }
-    }
-
     fn stature(&self) -> f64 {
         match self {
             Person::Scripted(a) => a.skel.dims.stature,
@@ -492,10 +456,20 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
         .map(|s| Person::Scripted(Box::new(Actor::new(*s, &floor, &mut body_rng))))
         .collect();
     if let Some(part) = scenario.part() {
-        for act in scenario.acts() {
-            let p = Person::performing(&act, part, scenario.duration(), &mut body_rng);
-            people.push(p);
-        }
+        let acts = scenario.acts();
+        let cast = cast::cast(
+            &acts,
+            part,
+            scenario.duration(),
+            &floor,
+            seed,
+            &mut body_rng,
+        );
+        people.extend(cast.into_iter().map(|c| Person::Performing {
+            performer: c.performer,
+            stature: c.stature,
+            class: c.class,
+        }));
     }
     people.extend(
         scenario

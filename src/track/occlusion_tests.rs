@@ -192,18 +192,19 @@ fn the_come_out_radius_grows_with_depth() {
 }
 
 /// People who go out of view at the image's edge and come back (street
-/// seed 48, tuning part: five returns; seed 12's three until the walkers'
-/// floors were levelled) are confirmed again under their ids (`whose`)
-/// where they return within `away_s` of leaving: no ID switch where each
-/// return was one (5); no duplicates. With `away_s = 0` nobody is held.
+/// seed 31, tuning part: three returns; seed 48's five until performers
+/// kept apart, seed 12's three until the walkers' floors were levelled)
+/// are confirmed again under their ids (`whose`) where they return within
+/// `away_s` of leaving: no ID switch where each return was one (3); no
+/// duplicates. With `away_s = 0` nobody is held.
 #[test]
 fn a_person_come_back_into_view_keeps_their_id() {
-    let (r, stats) = run(Scenario::Street(Part::Tune), 48, "");
+    let (r, stats) = run(Scenario::Street(Part::Tune), 31, "");
     assert!(stats.come_back > 0 && stats.away > 0, "{stats:?}");
     assert!(r.id_switches <= 1 && r.duplicates == 0, "{r}");
     let (r, stats) = run(
         Scenario::Street(Part::Tune),
-        48,
+        31,
         "[tracking]\naway_s = 0.0\n",
     );
     assert_eq!((stats.come_back, stats.away), (0, 0), "{stats:?}");

@@ -520,17 +520,19 @@ fn a_track_matched_swapped_frame_after_frame_turns_about() {
 /// over frames 74-164 (the runner's MPJPE 270.1 mm). Turned about after
 /// FLIP_AFTER_SWAPS swapped matches, 183.5 mm. Since the knees' robust
 /// prior seed 6's track follows the turn by itself (147.1 mm, no turn
-/// about); seed 43's is turned about five times: 159.3 mm, without
-/// (FLIP_AFTER_SWAPS 4000) 210.7 and 5 ID switches.
+/// about); seed 43's was turned about five times (159.3 mm, without 210.7
+/// and 5 ID switches) until performers were kept apart; seed 9's is
+/// turned about three times: 160.6 mm, without (FLIP_AFTER_SWAPS 4000)
+/// 294.7.
 #[test]
 fn a_runner_turning_about_is_not_tracked_facing_away() {
-    let (r, stats) = run(Scenario::Street(Part::Tune), 43, "");
+    let (r, stats) = run(Scenario::Street(Part::Tune), 9, "");
     assert!(stats.turned_about >= 1, "{stats:?}");
     let runner = scored(&r, "run");
     assert!(runner.mpjpe_mm < 185.0, "{r}");
     // Seed 6 had 2 duplicate person-frames before the scene hid the faces
     // of heads turned away (2026-12-20), 6 since, and 7 switches with the
-    // joints' acceleration prior at half its weight; seed 43 has 4 and 1.
+    // joints' acceleration prior at half its weight; seed 9 has 0 and 1.
     assert!(r.duplicates <= 6 && r.id_switches <= 7, "{r}");
 }
 
