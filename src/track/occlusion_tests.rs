@@ -7,6 +7,7 @@
 //! depth, and people lost in view and seen again. Helpers shared with the
 //! other tracker tests are in `tracker_tests.rs`.
 
+use super::starts::Kind;
 use super::tests::{detected, kiosk, run, run_at, scored, Feed};
 use super::*;
 use crate::sim::{generate, Part, Scenario};
@@ -126,7 +127,57 @@ fn a_person_hiding_someone_is_not_them_come_out() {
     assert_eq!(tr.whose(near), None, "hidden behind them: not them");
     let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
     hide(tr, hidden, other, at);
-    assert_eq!(tr.whose(near), Some((hidden, false)), "come out");
+    assert_eq!(tr.whose(near), Some((hidden, Kind::Hidden)), "come out");
+}
+
+/// A standing candidate confirmed beside a track missed but not hidden is
+/// that track's person, who outran it (`outran`): a runner faster than
+/// HIDDEN_MAX_SPEED behind someone is not held by prediction, their track
+/// coasts and lags, and they were born again beside it (street tuning
+/// seed 22: the runner came out 75 px, under 2 torso lengths, from their
+/// coasting track at 7.6 m; born again at 6.8 m). Within OUTRUN_TORSOS
+/// of the track's predicted 2D torso length and REFIND_DEPTH_RATIO of its
+/// depth, not beyond either.
+#[test]
+fn a_person_who_outran_their_track_keeps_its_id() {
+    assert!(
+        outran_at(6.0, 0.5, 1.0),
+        "0.5 m beside at 6 m: a torso length"
+    );
+    assert!(outran_at(6.0, 1.2, 1.2), "1.2 m beside, 1.2 times as deep");
+    assert!(
+        !outran_at(6.0, 2.5, 1.0),
+        "2.5 m beside: five torso lengths"
+    );
+    assert!(
+        !outran_at(6.0, 0.0, 2.5),
+        "on the same ray, 2.5 times as deep"
+    );
+}
+
+/// Two people tracked at depth `z`, one then missed (not hidden) and
+/// predicted `off` m beside the other, `ratio` times as deep along the
+/// same ray: whether the other is taken for them (and for nobody else).
+fn outran_at(z: f64, off: f64, ratio: f64) -> bool {
+    let (mut feed, live) = two_tracked(z, 0.3 * z);
+    let tr = &mut feed.tracker;
+    let (missed, near) = (live[0], live[1]);
+    let mut at = tr.tracks[near].q;
+    at[dof::TX] += off;
+    for d in [dof::TX, dof::TY, dof::TZ] {
+        at[d] *= ratio;
+    }
+    tr.tracks[missed].q_pred = at;
+    (tr.row_match[missed], tr.refound[missed]) = (None, None);
+    (tr.tracks[missed].hidden_by, tr.hidden_now[missed]) = (None, None);
+    let params = tr.life;
+    let _ = tr.tracks[missed].life.on_miss(REF_DT, &params);
+    let whose = tr.whose(near);
+    assert!(
+        whose.is_none() || whose == Some((missed, Kind::Missed)),
+        "{whose:?}"
+    );
+    whose.is_some()
 }
 
 /// Track `hidden` unmatched this frame, hidden behind the track in slot
@@ -172,7 +223,7 @@ fn comes_out_at(z: f64, off: f64) -> bool {
     hide(tr, hidden, other, at);
     let whose = tr.whose(near);
     assert!(
-        whose.is_none() || whose == Some((hidden, false)),
+        whose.is_none() || whose == Some((hidden, Kind::Hidden)),
         "{whose:?}"
     );
     whose.is_some()

@@ -7,9 +7,10 @@
 //! about (`restart`, after a run of left-right swapped matches) or out of
 //! the depth mirror of its person (after a run of matches whose nose lies
 //! on the other side). All fit the same way (`fresh_pose`). A candidate
-//! confirmed where a hidden track stands, or where a held one (gone out
-//! of view, or lost in view) lies, takes that track's id (`life_hit`):
-//! its person come out from behind someone, or back.
+//! confirmed where a hidden track stands, beside one missed (whose person
+//! outran it), or where a held one (gone out of view, or lost in view)
+//! lies, takes that track's id (`life_hit`): its person come out from
+//! behind someone, caught up with, or back.
 
 use super::*;
 
@@ -66,6 +67,37 @@ const REFIND_COVER: f64 = 0.4;
 const REFIND_MIN_KEYPOINTS: usize = 4;
 const REFIND_KEYPOINT_CONF: f64 = 0.2;
 
+/// A candidate confirmed within this many predicted 2D torso lengths of
+/// a track missed but not hidden (`outran`) is that track's person. The
+/// street's duplicates were mostly runners' (104 of 114 person-frames
+/// over tuning seeds 1-48): faster than HIDDEN_MAX_SPEED, a runner behind
+/// someone is not held by prediction; their track coasted, lagging (street
+/// seed 22: 5 m/s across the view, the track at 3 m/s and 0.8 m too
+/// deep), the runner came out 1.4 m from it and was born again, and the
+/// old track stayed listed over the nearer person until `death_s`.
+/// Chosen on the tuning part (`mocapd fit` and `eval` per seed, count /
+/// ID switches / duplicates): street 1-48 0.955 / 65 / 113 -> 0.956 / 57
+/// / 88, 49-96 0.952 / 62 / 180 -> 0.953 / 50 / 152, exact keypoints 1-24
+/// 0.968 / 30 / 23 -> 0.970 / 24 / 7; the kiosk (1-96, exact 1-24), the
+/// cabin in both configs, moves, approach, crossing and crowd4 identical.
+/// A first version, which let held tracks in by the same image distance,
+/// had street 1-48 at 49 / 94 (2 torso lengths), 38 / 88 (3), 35 / 88
+/// (4); its extra switches saved were held tracks taken back from farther
+/// than BACK_M, which a stranger entering where someone left would take
+/// too (README, "Back into view"), so held tracks keep BACK_M.
+const OUTRUN_TORSOS: f64 = 3.0;
+
+/// The tracks a confirmed candidate may be the person of (`whose`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Kind {
+    /// Missed behind someone since their last hit.
+    Hidden,
+    /// Missed, not hidden, not yet held.
+    Missed,
+    /// Held (`away`).
+    Held,
+}
+
 impl Tracker {
     /// Gives each confirmed track still unmatched (second chances included)
     /// the unassigned detection that lies over its predicted box
@@ -121,22 +153,23 @@ impl Tracker {
     /// Track `i`'s hit, scoring `score`, for its lifecycle. A candidate it
     /// would confirm where a hidden track stands is that track's person
     /// come out from behind someone where its prediction did not go; one
-    /// confirmed where a held track lies is its person come back
+    /// beside a track missed but not hidden is its person, who outran it;
+    /// one confirmed where a held track lies is its person come back
     /// (`whose`). Either way it takes the track's id and first sighting,
     /// and that track ends without a `Left` (the person never left).
     pub(super) fn life_hit(&mut self, i: usize, score: f64) -> Option<Event> {
         let confirms = self.tracks[i].life.would_confirm(score, &self.life);
         let found = if confirms { self.whose(i) } else { None };
-        if let Some((k, back)) = found {
+        if let Some((k, kind)) = found {
             let mut from = self.tracks[k].life;
             self.tracks[i].life.take_over(&mut from);
             self.tracks[i].t_first_seen = self.tracks[k].t_first_seen;
             self.tracks[k].life = from;
             self.tracks[k].active = false;
-            if back {
-                self.stats.come_back += 1;
-            } else {
-                self.stats.come_out += 1;
+            match kind {
+                Kind::Hidden => self.stats.come_out += 1,
+                Kind::Missed => self.stats.outran += 1,
+                Kind::Held => self.stats.come_back += 1,
             }
             return None;
         }
@@ -144,62 +177,78 @@ impl Tracker {
     }
 
     /// The confirmed track whose person standing track `i` is, if any, and
-    /// whether it is one come back into view: a standing track not matched
-    /// this frame, the nearest of those missed behind someone since their
-    /// last hit, lastly (this frame, if hidden now) behind someone other
-    /// than `i`, with their predicted root within `come_out_radius` of
-    /// `i`'s (a person who hides another as they pass is not the one
-    /// hidden); else
-    /// the nearest of those held (`away`: gone out of view, or lost in
-    /// view) whose root, or where their hold began, lies within BACK_M of
-    /// it (a person lost in view may have moved on, as the held track
-    /// coasts, or stayed: kiosk tuning seeds 28 and 43, a dancer lost
-    /// behind the striker for 2.3 s and seen again 1.4 m from where the
-    /// hold began, while their track had coasted 2 m on, got a new id;
-    /// 48 tuning seeds: kiosk ID switches 4 -> 2, street with exact
-    /// keypoints 87 -> 86, every other figure identical).
-    pub(super) fn whose(&self, i: usize) -> Option<(usize, bool)> {
+    /// of which kind. Of the standing tracks not
+    /// matched this frame: the nearest of those missed behind someone
+    /// since their last hit, lastly (this frame, if hidden now) behind
+    /// someone other than `i`, with their predicted root within
+    /// `come_out_radius` of `i`'s (a person who hides another as they pass
+    /// is not the one hidden); else the nearest in the image of those
+    /// missed but not hidden (`outran`); else the nearest of those held
+    /// (`away`: gone out of view, or lost in view) whose root, or where
+    /// their hold began, lies within BACK_M of it (a person lost in view
+    /// may have moved on, as the held track coasts, or stayed: kiosk
+    /// tuning seeds 28 and 43, a dancer lost behind the striker for 2.3 s
+    /// and seen again 1.4 m from where the hold began, while their track
+    /// had coasted 2 m on, got a new id; 48 tuning seeds: kiosk ID
+    /// switches 4 -> 2, street with exact keypoints 87 -> 86, every other
+    /// figure identical).
+    pub(super) fn whose(&self, i: usize) -> Option<(usize, Kind)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
             return None;
         }
         let at = root(&me.q);
-        let nearest = |back: bool| {
+        let nearest = |kind: Kind| {
             (0..self.tracks.len())
                 .filter(|&k| {
                     let t = &self.tracks[k];
-                    let kind = if back {
-                        t.away
-                    } else {
-                        t.hidden_by.is_some() && self.hidden_now[k].or(t.hidden_by) != Some(i)
+                    let of_kind = match kind {
+                        Kind::Hidden => {
+                            t.hidden_by.is_some() && self.hidden_now[k].or(t.hidden_by) != Some(i)
+                        }
+                        Kind::Missed => !t.away && t.hidden_by.is_none() && t.life.missed_s() > 0.0,
+                        Kind::Held => t.away,
                     };
                     k != i
                         && t.active
                         && t.life.is_confirmed()
-                        && kind
+                        && of_kind
                         && t.posture == Posture::Standing
                         && self.row_match[k].is_none()
                         && self.refound[k].is_none()
                 })
-                .map(|k| {
+                .filter_map(|k| {
                     let t = &self.tracks[k];
-                    let d = match back {
-                        true => root(&t.q).distance(at).min(t.held_at.distance(at)),
-                        false => root(&t.q_pred).distance(at),
+                    let d = match kind {
+                        Kind::Hidden => {
+                            Some(root(&t.q_pred).distance(at)).filter(|&d| d <= come_out_radius(t))
+                        }
+                        Kind::Missed => self.outran(t, at),
+                        Kind::Held => Some(root(&t.q).distance(at).min(t.held_at.distance(at)))
+                            .filter(|&d| d <= BACK_M),
                     };
-                    (k, d)
-                })
-                .filter(|&(k, d)| {
-                    d <= if back {
-                        BACK_M
-                    } else {
-                        come_out_radius(&self.tracks[k])
-                    }
+                    d.map(|d| (k, d))
                 })
                 .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(k, _)| (k, back))
+                .map(|(k, _)| (k, kind))
         };
-        nearest(false).or_else(|| nearest(true))
+        (nearest(Kind::Hidden))
+            .or_else(|| nearest(Kind::Missed))
+            .or_else(|| nearest(Kind::Held))
+    }
+
+    /// How far, in its predicted 2D torso lengths, track `t` is predicted
+    /// from a new track's root at `at`, if within OUTRUN_TORSOS at a
+    /// depth within REFIND_DEPTH_RATIO of it: the person of a track missed
+    /// but not hidden who outran its prediction (a runner faster than
+    /// HIDDEN_MAX_SPEED behind someone, whose track coasts and lags) and
+    /// was born again beside it.
+    fn outran(&self, t: &Track, at: DVec3) -> Option<f64> {
+        let pred = root(&t.q_pred);
+        let ratio = at.z / pred.z;
+        let px = self.cam.project(at).distance(self.cam.project(pred)) / t.pred_size;
+        let believable = (1.0 / REFIND_DEPTH_RATIO..=REFIND_DEPTH_RATIO).contains(&ratio);
+        (believable && px <= OUTRUN_TORSOS).then_some(px)
     }
 
     /// Fits track `i` afresh to detection `j` (`fresh_pose`) and stores the

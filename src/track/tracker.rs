@@ -300,6 +300,9 @@ pub struct TrackerStats {
     /// Candidates confirmed as a held track's person come back (BACK_M),
     /// under its id.
     pub come_back: u64,
+    /// Candidates confirmed as the person of a track missed but not
+    /// hidden, who outran its prediction (OUTRUN_TORSOS), under its id.
+    pub outran: u64,
     /// Track-frames held unlisted (`hold`): gone out of view or lost in
     /// view.
     pub away: u64,
