@@ -10,7 +10,7 @@
 //! confirmed where a hidden track stands, beside one missed (whose person
 //! outran it), or where a held one (gone out of view, or lost in view)
 //! lies, takes that track's id (`life_hit`): its person come out from
-//! behind someone, caught up with, or back.
+//! behind someone, ahead of their track, or back.
 
 use super::*;
 
@@ -155,7 +155,7 @@ impl Tracker {
     /// come out from behind someone where its prediction did not go; one
     /// beside a track missed but not hidden is its person, who outran it;
     /// one confirmed where a held track lies is its person come back
-    /// (`whose`). Either way it takes the track's id and first sighting,
+    /// (`whose`). In each case it takes the track's id and first sighting,
     /// and that track ends without a `Left` (the person never left).
     pub(super) fn life_hit(&mut self, i: usize, score: f64) -> Option<Event> {
         let confirms = self.tracks[i].life.would_confirm(score, &self.life);
@@ -177,9 +177,8 @@ impl Tracker {
     }
 
     /// The confirmed track whose person standing track `i` is, if any, and
-    /// of which kind. Of the standing tracks not
-    /// matched this frame: the nearest of those missed behind someone
-    /// since their last hit, lastly (this frame, if hidden now) behind
+    /// of which kind. Of the standing tracks not matched this frame: the
+    /// nearest of those missed behind someone since their last hit, lastly (this frame, if hidden now) behind
     /// someone other than `i`, with their predicted root within
     /// `come_out_radius` of `i`'s (a person who hides another as they pass
     /// is not the one hidden); else the nearest in the image of those
