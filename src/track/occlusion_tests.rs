@@ -162,11 +162,7 @@ fn outran_at(z: f64, off: f64, ratio: f64) -> bool {
     let (mut feed, live) = two_tracked(z, 0.3 * z);
     let tr = &mut feed.tracker;
     let (missed, near) = (live[0], live[1]);
-    let mut at = tr.tracks[near].q;
-    at[dof::TX] += off;
-    for d in [dof::TX, dof::TY, dof::TZ] {
-        at[d] *= ratio;
-    }
+    let at = beside(tr.tracks[near].q, off, ratio);
     tr.tracks[missed].q_pred = at;
     (tr.row_match[missed], tr.refound[missed]) = (None, None);
     (tr.tracks[missed].hidden_by, tr.hidden_now[missed]) = (None, None);
@@ -178,6 +174,16 @@ fn outran_at(z: f64, off: f64, ratio: f64) -> bool {
         "{whose:?}"
     );
     whose.is_some()
+}
+
+/// Pose `q` moved `off` m to the side, then `ratio` times as deep along
+/// its new ray.
+fn beside(mut q: [f64; NUM_DOFS], off: f64, ratio: f64) -> [f64; NUM_DOFS] {
+    q[dof::TX] += off;
+    for d in [dof::TX, dof::TY, dof::TZ] {
+        q[d] *= ratio;
+    }
+    q
 }
 
 /// Track `hidden` unmatched this frame, hidden behind the track in slot
@@ -210,16 +216,36 @@ fn two_tracked(z: f64, x: f64) -> (Feed, Vec<usize>) {
     (feed, live)
 }
 
+/// A hidden track whose depth drifted behind someone is its person's come
+/// out beside it across the line of sight (`across`): 0.6 m beside at 6 m,
+/// the track predicted 1.5 times as deep (3 m off in depth; 0.9 m beside
+/// at its 9 m, within its 1 m come-out radius), is them; 1.2 m beside is
+/// not, nor 2.5 times as deep.
+#[test]
+fn a_hidden_track_drifted_in_depth_is_its_person_come_out_beside_it() {
+    assert!(
+        comes_out_from(6.0, 0.6, 1.5),
+        "0.6 m beside, 1.5 times as deep"
+    );
+    assert!(!comes_out_from(6.0, 1.2, 1.5), "1.2 m beside");
+    assert!(!comes_out_from(6.0, 0.0, 2.5), "2.5 times as deep");
+}
+
 /// Two people tracked at depth `z`, one then hidden behind a third slot
 /// and predicted `off` m beside the other: whether the other is taken for
 /// them come out (and for nobody else).
 fn comes_out_at(z: f64, off: f64) -> bool {
+    comes_out_from(z, off, 1.0)
+}
+
+/// [`comes_out_at`] with the hidden track predicted `ratio` times as deep
+/// along the ray through where it is predicted.
+fn comes_out_from(z: f64, off: f64, ratio: f64) -> bool {
     let (mut feed, live) = two_tracked(z, 0.3 * z);
     let tr = &mut feed.tracker;
     let (hidden, near) = (live[0], live[1]);
     let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
-    let mut at = tr.tracks[near].q;
-    at[dof::TX] += off;
+    let at = beside(tr.tracks[near].q, off, ratio);
     hide(tr, hidden, other, at);
     let whose = tr.whose(near);
     assert!(

@@ -220,7 +220,9 @@ impl Tracker {
                     let t = &self.tracks[k];
                     let d = match kind {
                         Kind::Hidden => {
-                            Some(root(&t.q_pred).distance(at)).filter(|&d| d <= come_out_radius(t))
+                            let d = root(&t.q_pred).distance(at);
+                            let r = come_out_radius(t);
+                            (d <= r || across(t, at).is_some_and(|a| a <= r)).then_some(d)
                         }
                         Kind::Missed => self.outran(t, at),
                         Kind::Held => Some(root(&t.q).distance(at).min(t.held_at.distance(at)))
@@ -244,10 +246,8 @@ impl Tracker {
     /// was born again beside it.
     fn outran(&self, t: &Track, at: DVec3) -> Option<f64> {
         let pred = root(&t.q_pred);
-        let ratio = at.z / pred.z;
         let px = self.cam.project(at).distance(self.cam.project(pred)) / t.pred_size;
-        let believable = (1.0 / REFIND_DEPTH_RATIO..=REFIND_DEPTH_RATIO).contains(&ratio);
-        (believable && px <= OUTRUN_TORSOS).then_some(px)
+        (believable(at.z, pred.z) && px <= OUTRUN_TORSOS).then_some(px)
     }
 
     /// Fits track `i` afresh to detection `j` (`fresh_pose`) and stores the
@@ -258,12 +258,8 @@ impl Tracker {
     pub(super) fn restart(&mut self, i: usize, j: usize) -> bool {
         let (obs, score) = (self.obs[j], self.scores[j]);
         let was = self.tracks[i].q[dof::TZ];
-        let believable = |z: f64, z0: f64| {
-            let r = REFIND_DEPTH_RATIO;
-            (z0 / r..=z0 * r).contains(&z) && (was / r..=was * r).contains(&z)
-        };
         match self.fresh_pose(i, &obs) {
-            Some((q, z0)) if believable(q[dof::TZ], z0) => {
+            Some((q, z0)) if believable(q[dof::TZ], z0) && believable(q[dof::TZ], was) => {
                 self.settle(i, q, &obs, score);
                 true
             }
@@ -443,4 +439,21 @@ impl Tracker {
         t.mirror_run = 0;
         t.in_clear = false;
     }
+}
+
+/// Whether depth `z` lies within REFIND_DEPTH_RATIO of depth `z0`.
+fn believable(z: f64, z0: f64) -> bool {
+    (z0 / REFIND_DEPTH_RATIO..=z0 * REFIND_DEPTH_RATIO).contains(&z)
+}
+
+/// How far a new track's root at `at` lies from hidden track `t`'s
+/// prediction across its line of sight (taken along its own ray to the
+/// prediction's depth), m, if their depths are `believable`: a track
+/// whose depth drifted behind someone is still beside its person come
+/// out (street tuning seed 36: the runner's hidden track at 9.5 m, the
+/// runner come out at 6.6 m, 0.8 m from it across the line of sight, was
+/// born again and the hidden track stayed listed for a second).
+fn across(t: &Track, at: DVec3) -> Option<f64> {
+    let pred = root(&t.q_pred);
+    believable(at.z, pred.z).then(|| (at * (pred.z / at.z)).distance(pred))
 }
