@@ -3,14 +3,19 @@
 //! do not walk through one another: a performer whose drawn motion would
 //! take their hips within [`MIN_GAP_M`] of someone placed before them, at
 //! the same instant, is drawn again (other clips, pieces and heading; the
-//! same body), up to [`TRIES`] times, and the draw that stays farthest
-//! away is kept. Without this the street's performers, who go round spots
-//! a metre or two apart, shared a spot in 47 of 48 seeds (hips 0.02-0.5 m
-//! apart), which no tracker can tell apart and no street shows.
+//! same body), up to [`TRIES`] times, keeping the draw that stays farthest
+//! away; while two people still meet, the whole cast is drawn again so,
+//! up to [`ROUNDS`] times, and the round whose nearest two are farthest
+//! apart is kept. Without this the street's performers, who go round
+//! spots a metre or two apart, came within 0.6 m of one another in 47 of
+//! 48 seeds (down to 0.02 m), which no tracker can tell apart and no
+//! street shows.
 //!
-//! A first draw that keeps clear is the one drawn before the rule, and the
-//! redraws come from their own random streams: a scene whose people never
-//! met is unchanged, and so is everyone placed before the first meeting.
+//! The first round draws every body and first draw from the scene's
+//! stream in the order it always did, and redraws from their own
+//! streams: where that round keeps everyone clear, only the performers
+//! drawn again differ from the scene before the rule, and a scene whose
+//! people never met is unchanged.
 
 use super::clips::{self, Class, Part};
 use super::performer::{Performer, Steer};
