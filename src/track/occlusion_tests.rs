@@ -123,10 +123,10 @@ fn a_person_hiding_someone_is_not_them_come_out() {
     let (hidden, near) = (live[0], live[1]);
     // The hidden one predicted where the other one stands.
     let at = tr.tracks[near].q;
-    hide(tr, hidden, near, at);
+    unmatched(tr, hidden, Some(near), at);
     assert_eq!(tr.whose(near), None, "hidden behind them: not them");
     let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
-    hide(tr, hidden, other, at);
+    unmatched(tr, hidden, Some(other), at);
     assert_eq!(tr.whose(near), Some((hidden, Kind::Hidden)), "come out");
 }
 
@@ -141,39 +141,21 @@ fn a_person_hiding_someone_is_not_them_come_out() {
 #[test]
 fn a_person_who_outran_their_track_keeps_its_id() {
     assert!(
-        outran_at(6.0, 0.5, 1.0),
+        taken_for(Kind::Missed, 6.0, 0.5, 1.0),
         "0.5 m beside at 6 m: a torso length"
     );
-    assert!(outran_at(6.0, 1.2, 1.2), "1.2 m beside, 1.2 times as deep");
     assert!(
-        !outran_at(6.0, 2.5, 1.0),
+        taken_for(Kind::Missed, 6.0, 1.2, 1.2),
+        "1.2 m beside, 1.2 times as deep"
+    );
+    assert!(
+        !taken_for(Kind::Missed, 6.0, 2.5, 1.0),
         "2.5 m beside: five torso lengths"
     );
     assert!(
-        !outran_at(6.0, 0.0, 2.5),
+        !taken_for(Kind::Missed, 6.0, 0.0, 2.5),
         "on the same ray, 2.5 times as deep"
     );
-}
-
-/// Two people tracked at depth `z`, one then missed (not hidden) and
-/// predicted `off` m beside the other, `ratio` times as deep along the
-/// same ray: whether the other is taken for them (and for nobody else).
-fn outran_at(z: f64, off: f64, ratio: f64) -> bool {
-    let (mut feed, live) = two_tracked(z, 0.3 * z);
-    let tr = &mut feed.tracker;
-    let (missed, near) = (live[0], live[1]);
-    let at = beside(tr.tracks[near].q, off, ratio);
-    tr.tracks[missed].q_pred = at;
-    (tr.row_match[missed], tr.refound[missed]) = (None, None);
-    (tr.tracks[missed].hidden_by, tr.hidden_now[missed]) = (None, None);
-    let params = tr.life;
-    let _ = tr.tracks[missed].life.on_miss(REF_DT, &params);
-    let whose = tr.whose(near);
-    assert!(
-        whose.is_none() || whose == Some((missed, Kind::Missed)),
-        "{whose:?}"
-    );
-    whose.is_some()
 }
 
 /// Pose `q` moved `off` m to the side, then `ratio` times as deep along
@@ -186,13 +168,12 @@ fn beside(mut q: [f64; NUM_DOFS], off: f64, ratio: f64) -> [f64; NUM_DOFS] {
     q
 }
 
-/// Track `hidden` unmatched this frame, hidden behind the track in slot
-/// `behind`, predicted at `q`.
-fn hide(tr: &mut Tracker, hidden: usize, behind: usize, q: [f64; NUM_DOFS]) {
-    tr.tracks[hidden].q_pred = q;
-    (tr.row_match[hidden], tr.refound[hidden]) = (None, None);
-    tr.tracks[hidden].hidden_by = Some(behind);
-    tr.hidden_now[hidden] = Some(behind);
+/// Track `k` unmatched this frame, predicted at `q`, hidden behind the
+/// track in slot `behind` if any.
+fn unmatched(tr: &mut Tracker, k: usize, behind: Option<usize>, q: [f64; NUM_DOFS]) {
+    tr.tracks[k].q_pred = q;
+    (tr.row_match[k], tr.refound[k]) = (None, None);
+    (tr.tracks[k].hidden_by, tr.hidden_now[k]) = (behind, behind);
 }
 
 /// Two people standing at depth `z`, `x` m left and right of the axis,
@@ -224,34 +205,37 @@ fn two_tracked(z: f64, x: f64) -> (Feed, Vec<usize>) {
 #[test]
 fn a_hidden_track_drifted_in_depth_is_its_person_come_out_beside_it() {
     assert!(
-        comes_out_from(6.0, 0.6, 1.5),
+        taken_for(Kind::Hidden, 6.0, 0.6, 1.5),
         "0.6 m beside, 1.5 times as deep"
     );
-    assert!(!comes_out_from(6.0, 1.2, 1.5), "1.2 m beside");
-    assert!(!comes_out_from(6.0, 0.0, 2.5), "2.5 times as deep");
+    assert!(!taken_for(Kind::Hidden, 6.0, 1.2, 1.5), "1.2 m beside");
+    assert!(!taken_for(Kind::Hidden, 6.0, 0.0, 2.5), "2.5 times as deep");
 }
 
-/// Two people tracked at depth `z`, one then hidden behind a third slot
-/// and predicted `off` m beside the other: whether the other is taken for
-/// them come out (and for nobody else).
-fn comes_out_at(z: f64, off: f64) -> bool {
-    comes_out_from(z, off, 1.0)
-}
-
-/// [`comes_out_at`] with the hidden track predicted `ratio` times as deep
-/// along the ray through where it is predicted.
-fn comes_out_from(z: f64, off: f64, ratio: f64) -> bool {
+/// Two people tracked at depth `z`, one then unmatched and predicted
+/// `off` m beside the other, `ratio` times as deep along that ray
+/// (`beside`): hidden behind a third slot (`Kind::Hidden`), or missed and
+/// not hidden (`Kind::Missed`). Whether the other is taken for them (and
+/// for nobody else, nor as another kind).
+fn taken_for(kind: Kind, z: f64, off: f64, ratio: f64) -> bool {
     let (mut feed, live) = two_tracked(z, 0.3 * z);
     let tr = &mut feed.tracker;
-    let (hidden, near) = (live[0], live[1]);
-    let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
+    let (them, near) = (live[0], live[1]);
     let at = beside(tr.tracks[near].q, off, ratio);
-    hide(tr, hidden, other, at);
+    match kind {
+        Kind::Hidden => {
+            let other = (0..tr.tracks.len()).find(|k| !live.contains(k)).unwrap();
+            unmatched(tr, them, Some(other), at);
+        }
+        Kind::Missed => {
+            unmatched(tr, them, None, at);
+            let params = tr.life;
+            let _ = tr.tracks[them].life.on_miss(REF_DT, &params);
+        }
+        Kind::Held => unreachable!("held tracks are not set up here"),
+    }
     let whose = tr.whose(near);
-    assert!(
-        whose.is_none() || whose == Some((hidden, Kind::Hidden)),
-        "{whose:?}"
-    );
+    assert!(whose.is_none() || whose == Some((them, kind)), "{whose:?}");
     whose.is_some()
 }
 
@@ -261,11 +245,14 @@ fn comes_out_from(z: f64, off: f64, ratio: f64) -> bool {
 /// at 2 m, where 0.5 m still is; beyond the cap (1 m) nobody is.
 #[test]
 fn the_come_out_radius_grows_with_depth() {
-    assert!(comes_out_at(6.0, 0.8), "0.8 m at 6 m");
-    assert!(!comes_out_at(6.0, 1.1), "1.1 m at 6 m");
-    assert!(!comes_out_at(2.0, 0.8), "0.8 m at 2 m");
-    assert!(comes_out_at(2.0, 0.45), "0.45 m at 2 m");
-    assert!(!comes_out_at(9.0, 1.1), "1.1 m at 9 m: the cap");
+    assert!(taken_for(Kind::Hidden, 6.0, 0.8, 1.0), "0.8 m at 6 m");
+    assert!(!taken_for(Kind::Hidden, 6.0, 1.1, 1.0), "1.1 m at 6 m");
+    assert!(!taken_for(Kind::Hidden, 2.0, 0.8, 1.0), "0.8 m at 2 m");
+    assert!(taken_for(Kind::Hidden, 2.0, 0.45, 1.0), "0.45 m at 2 m");
+    assert!(
+        !taken_for(Kind::Hidden, 9.0, 1.1, 1.0),
+        "1.1 m at 9 m: the cap"
+    );
 }
 
 /// People who go out of view at the image's edge and come back (street
