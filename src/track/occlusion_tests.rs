@@ -450,6 +450,19 @@ fn a_runner_turning_towards_the_camera_is_followed_in_depth() {
     assert!(runner.root_err_pct < 6.5, "{r}");
 }
 
+/// Street seed 28 (tuning part): the runner, turning towards the camera
+/// behind a nearer person and seen from up to 12 keypoints, was fitted where
+/// the track had been (at 9.4 s 11.1 m against the true 7.3) and the fit's
+/// own depths gave the track no speed towards the camera (their root 11.6
+/// % of depth off). Their size in the image moves their depth (`sizing`):
+/// within 0.4 m there, 5.1 %.
+#[test]
+fn a_runner_closing_in_behind_someone_is_fitted_at_their_size() {
+    let (r, _) = run(Scenario::Street(Part::Tune), 28, "");
+    let runner = scored(&r, "run");
+    assert!(runner.root_err_pct < 8.0, "{r}");
+}
+
 /// A standing person the detector loses in view is unlisted after
 /// `death_s` and held (`hold`); seen again there, they are confirmed under
 /// their id with no event. Lost for good, their `left` comes `away_s`

@@ -15,6 +15,7 @@ use super::facing;
 use super::heading;
 use super::init;
 use super::lifecycle::{Event, IdAllocator, Lifecycle, LifecycleParams};
+use super::sizing;
 use super::stance::{self, Feet};
 use super::stature::{self, HeightEstimator};
 use crate::body::anthropometry::ADULT_STATURE_SD_M;
@@ -276,6 +277,9 @@ pub struct Track {
     /// Matched last frame and not partly behind anyone nearer: its radial
     /// velocity follows its facing (`heading`).
     in_clear: bool,
+    /// The smoothed logarithm of how much larger the person shows than
+    /// fitted (`sizing`); 0 while their size does not move their depth.
+    size_err: f64,
 }
 
 /// Counters of the run.
@@ -390,6 +394,7 @@ impl Tracker {
             held_at: DVec3::ZERO,
             swap_run: 0,
             in_clear: false,
+            size_err: 0.0,
             mirror_run: 0,
             posture: Posture::Standing,
         };
@@ -718,6 +723,25 @@ impl Tracker {
             anneal: self.fit_cfg.anneal,
         };
         fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
+        // A mover partly behind someone nearer, or with no foot on the
+        // floor: their size moves their depth (`sizing`).
+        let floored = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
+            .into_iter()
+            .zip(touch)
+            .any(|(k, may)| may && obs.conf[k] > 0.0);
+        let ratio = (t.posture == Posture::Standing
+            && (self.overlapped_now[i] || !floored)
+            && t.vel_mean.length() >= sizing::MOVING_SPEED)
+            .then(|| sizing::log_size_ratio(&self.cam, &t.skel, &self.ws.pose, obs))
+            .flatten();
+        match ratio {
+            Some(r) => {
+                let k = sizing::along_ray(&mut t.size_err, r, self.dt);
+                q[dof::TX..=dof::TZ].iter_mut().for_each(|x| *x *= k);
+                t.skel.forward(&q, &mut self.ws.pose);
+            }
+            None => t.size_err = 0.0,
+        }
         commit(&self.cam, t, q, &self.ws.pose, self.dt);
         t.in_clear = !self.overlapped_now[i];
         if self.overlapped_now[i] {
