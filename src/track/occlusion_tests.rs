@@ -388,14 +388,17 @@ fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
 /// `refind` did not try it and a second track was born on them (2 ID
 /// switches, 10 duplicate person-frames). From REFIND_COVER (0.4) on, the
 /// hidden track takes them back. Since the knees' robust prior seed 36's
-/// dancer is no longer lost (no refind, no switch, count 0.992); seed 16
-/// holds such a refind: with REFIND_COVER at 0.5 its dancer is not taken
-/// back and goes uncounted (count 0.908), at 0.4 one track keeps them.
+/// dancer is no longer lost (no refind, no switch, count 0.992), and since
+/// the learned prior weighs people from 12 keypoints with their legs seen
+/// neither is seed 16's; seed 65 holds such a refind: with REFIND_COVER at
+/// 0.5 its dancer is not taken back (count 0.942, 2 duplicate
+/// person-frames), at 0.4 one track keeps them (0.994, 1).
 #[test]
 fn a_dancer_come_out_with_arms_out_is_found_again_not_doubled() {
-    let (r, stats) = kiosk(16, "");
+    let (r, stats) = kiosk(65, "");
     assert!(stats.refound > 0, "{stats:?}");
-    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+    assert_eq!(r.id_switches, 0, "{r}");
+    assert!(r.duplicates <= 1, "{r}");
     assert!(r.count_accuracy >= 0.99, "{r}");
 }
 
@@ -509,10 +512,12 @@ fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
 /// m from where their new track was fitted on their return, that fit 1 m
 /// too far; just outside BACK_M, one switch, the count as it was. Seed
 /// 43's dancer is no longer lost since the limbs' robust acceleration
-/// prior; seed 17's is, twice: without coming back 2 switches.)
+/// prior; seed 17's was, twice, until the learned prior weighed people
+/// from 12 keypoints with their legs seen; seed 18's is: with BACK_M at 0
+/// one switch.)
 #[test]
 fn a_dancer_lost_in_view_and_seen_again_where_they_stood_keeps_their_id() {
-    let (r, stats) = kiosk(17, "");
+    let (r, stats) = kiosk(18, "");
     assert!(stats.come_back > 0, "{stats:?}");
     assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
 }

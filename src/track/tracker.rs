@@ -199,12 +199,19 @@ const DT_RANGE: (f64, f64) = (1e-3, 1.0);
 /// so the prior relaxes where frames were dropped.
 const ACCEL_DT_EXPONENT: i32 = 2;
 /// The learned pose prior weighs a fit only when at least this many of the
-/// 17 keypoints are seen. Over a person seen in part its modes moved the
-/// unseen limbs and the root went with them: the kiosk's half-hidden
-/// dancer drifted 1 m away in depth and was born again (9 ID switches over
-/// six seeds), and the car's occupants, seen from the chest up, were fitted
-/// worse. Chosen on the bench's tuning part (13, 15, 16, 17 and a ramp).
-const PRIOR_MIN_KEYPOINTS: usize = 16;
+/// 17 keypoints are seen, the knees and ankles among them (`prior_weighs`).
+/// Over a person seen in part its modes moved the unseen limbs and the
+/// root went with them: the kiosk's half-hidden dancer drifted 1 m away in
+/// depth and was born again (9 ID switches over six seeds), and the car's
+/// occupants, seen from the chest up, were fitted worse. Those are people
+/// whose legs someone nearer or a seat hides; a face turned away (no ears,
+/// no eyes) or a wrist behind the body hides nothing the prior moves the
+/// root for. Chosen on the tuning part (48 street and kiosk seeds): 16
+/// keypoints alone (until 2026-12-24), 14 and 12 alone (runners 153.5 ->
+/// 144.3 / 137.9 mm, but benders 155.2 -> 159.4 / 162.2), 12 with the
+/// torso or the legs or both seen, 11 or 12 of the 12 body keypoints
+/// (README, "The learned pose prior").
+const PRIOR_MIN_KEYPOINTS: usize = 12;
 /// Fewest keypoints a standing person's detection partly behind someone
 /// nearer (`overlapped_now`) must show for its size to count as its own,
 /// its depth then fitted with `fit.accel_depth`'s soft weight; with fewer,
@@ -687,7 +694,7 @@ impl Tracker {
             t.posture,
         );
         let seen = init::seen(obs);
-        if seen < PRIOR_MIN_KEYPOINTS {
+        if !prior_weighs(obs, seen) {
             w.w_prior = 0.0;
         }
         let sized = t.posture == Posture::Standing && seen >= SIZED_MIN_KEYPOINTS;
@@ -943,6 +950,19 @@ fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2], obs: &Observation) ->
         touch,
         hidden: stance::out_of_view(obs),
     })
+}
+
+/// Whether the learned pose prior weighs a fit to `obs`, of which `seen`
+/// keypoints are seen: PRIOR_MIN_KEYPOINTS or more, both knees and both
+/// ankles among them.
+fn prior_weighs(obs: &Observation, seen: usize) -> bool {
+    let legs = [
+        coco::LEFT_KNEE,
+        coco::RIGHT_KNEE,
+        coco::LEFT_ANKLE,
+        coco::RIGHT_ANKLE,
+    ];
+    seen >= PRIOR_MIN_KEYPOINTS && legs.iter().all(|&k| obs.conf[k] > 0.0)
 }
 
 /// The root's three translation parameters of `q` (or of their velocity),

@@ -116,11 +116,13 @@ fn birth_keeps_a_raised_arm_out_of_its_depth_mirror() {
     assert!(err < 0.12, "upper arm off by {err:.3} m");
 }
 
-/// The learned prior weighs the fits of people seen nearly whole and
-/// leaves those seen in part (here without knees and ankles: 13
-/// keypoints) exactly as without it.
+/// The learned prior weighs the fits of people whose legs show, seen from
+/// PRIOR_MIN_KEYPOINTS or more, and leaves the others exactly as without
+/// it: without knees and ankles (13 keypoints, as behind someone nearer
+/// or a seat) or from 11 keypoints, it moves nothing; seen whole, or with
+/// the face turned away (no nose, eyes or ears: 12), it does.
 #[test]
-fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
+fn the_learned_prior_weighs_only_people_whose_legs_show() {
     let scene = generate(Scenario::Walk, 1, 1.0);
     let legs = [
         coco::LEFT_KNEE,
@@ -128,17 +130,22 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
         coco::LEFT_ANKLE,
         coco::RIGHT_ANKLE,
     ];
-    let sites = |w_prior: f64, cut_legs: bool| {
+    let face = [
+        coco::NOSE,
+        coco::LEFT_EYE,
+        coco::RIGHT_EYE,
+        coco::LEFT_EAR,
+        coco::RIGHT_EAR,
+    ];
+    let sites = |w_prior: f64, cut: &[usize]| {
         let text = format!("{}\n[fit]\nw_prior = {w_prior:?}\n", scene.camera_toml);
         let cfg = Config::from_toml(&text, "scene").unwrap();
         let mut tracker = Tracker::new(&cfg);
         for frame in &scene.detections[..60] {
             let mut persons = frame.persons.clone();
-            if cut_legs {
-                for p in &mut persons {
-                    for k in legs {
-                        p.keypoints[k][2] = 0.0;
-                    }
+            for p in &mut persons {
+                for &k in cut {
+                    p.keypoints[k][2] = 0.0;
                 }
             }
             tracker.step(frame.t, &persons);
@@ -147,16 +154,24 @@ fn the_learned_prior_weighs_only_people_seen_nearly_whole() {
         assert!(!out.is_empty(), "someone is tracked");
         out
     };
-    let moved = |a: &[DVec3], b: &[DVec3]| {
+    let moved = |cut: &[usize]| {
+        let (a, b) = (sites(0.05, cut), sites(0.0, cut));
         assert_eq!(a.len(), b.len());
         a.iter()
-            .zip(b)
+            .zip(&b)
             .map(|(p, q)| p.distance(*q))
             .fold(0.0, f64::max)
     };
-    let whole = moved(&sites(0.05, false), &sites(0.0, false));
+    let whole = moved(&[]);
     assert!(whole > 1e-3, "the prior moved a whole person by {whole} m");
-    assert_eq!(moved(&sites(0.05, true), &sites(0.0, true)), 0.0);
+    let turned = moved(&face);
+    assert!(
+        turned > 1e-3,
+        "the prior moved a face turned away by {turned} m"
+    );
+    assert_eq!(moved(&legs), 0.0, "legs unseen");
+    let eleven = [face.as_slice(), &[coco::LEFT_WRIST]].concat();
+    assert_eq!(moved(&eleven), 0.0, "11 keypoints");
 }
 
 /// Moves seed 4 (tuning part): the squatter at 5.9 m behind the sitter
