@@ -116,6 +116,9 @@ pub fn boxes_overlap(
 /// The 12 body joints (shoulders to ankles) used for MPJPE.
 pub const BODY_JOINTS: [usize; 12] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
 
+/// The knees and ankles: what a nearer person, a desk or a seat hides first.
+pub const KNEES_AND_ANKLES: [usize; 4] = [LEFT_KNEE, RIGHT_KNEE, LEFT_ANKLE, RIGHT_ANKLE];
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,7 +15,7 @@
 //! prediction is the likely culprit: a standing person seen from
 //! MIN_KEYPOINTS or more, moving at MOVING_SPEED or more (a still person's
 //! prediction is their depth, and their size is no better: a croucher
-//! fitted straight-legged is smaller than the fit), partly behind someone
+//! fitted straight-legged shows smaller than the fit), partly behind someone
 //! nearer or with no foot on the floor. Where a foot stands, the floor
 //! holds the depth against a stature the benchmark's performers are
 //! mostly shorter than (eyes at 0.83-0.90 of stature), and pulling them

@@ -210,7 +210,7 @@ const ACCEL_DT_EXPONENT: i32 = 2;
 /// keypoints alone (until 2026-12-24), 14 and 12 alone (runners 153.5 ->
 /// 144.3 / 137.9 mm, but benders 155.2 -> 159.4 / 162.2), 12 with the
 /// torso or the legs or both seen, 11 or 12 of the 12 body keypoints
-/// (README, "The learned pose prior").
+/// (README, "Whose legs show: where the learned prior weighs").
 const PRIOR_MIN_KEYPOINTS: usize = 12;
 /// Fewest keypoints a standing person's detection partly behind someone
 /// nearer (`overlapped_now`) must show for its size to count as its own,
@@ -956,13 +956,7 @@ fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2], obs: &Observation) ->
 /// keypoints are seen: PRIOR_MIN_KEYPOINTS or more, both knees and both
 /// ankles among them.
 fn prior_weighs(obs: &Observation, seen: usize) -> bool {
-    let legs = [
-        coco::LEFT_KNEE,
-        coco::RIGHT_KNEE,
-        coco::LEFT_ANKLE,
-        coco::RIGHT_ANKLE,
-    ];
-    seen >= PRIOR_MIN_KEYPOINTS && legs.iter().all(|&k| obs.conf[k] > 0.0)
+    seen >= PRIOR_MIN_KEYPOINTS && coco::KNEES_AND_ANKLES.iter().all(|&k| obs.conf[k] > 0.0)
 }
 
 /// The root's three translation parameters of `q` (or of their velocity),

@@ -124,12 +124,6 @@ fn birth_keeps_a_raised_arm_out_of_its_depth_mirror() {
 #[test]
 fn the_learned_prior_weighs_only_people_whose_legs_show() {
     let scene = generate(Scenario::Walk, 1, 1.0);
-    let legs = [
-        coco::LEFT_KNEE,
-        coco::RIGHT_KNEE,
-        coco::LEFT_ANKLE,
-        coco::RIGHT_ANKLE,
-    ];
     let face = [
         coco::NOSE,
         coco::LEFT_EYE,
@@ -169,7 +163,7 @@ fn the_learned_prior_weighs_only_people_whose_legs_show() {
         turned > 1e-3,
         "the prior moved a face turned away by {turned} m"
     );
-    assert_eq!(moved(&legs), 0.0, "legs unseen");
+    assert_eq!(moved(&coco::KNEES_AND_ANKLES), 0.0, "legs unseen");
     let eleven = [face.as_slice(), &[coco::LEFT_WRIST]].concat();
     assert_eq!(moved(&eleven), 0.0, "11 keypoints");
 }
