@@ -43,19 +43,25 @@ pub fn height_sample(
     ankle_height: f64,
     touch: [bool; 2],
 ) -> Option<StatureSample> {
-    // The lower ankle in the image is the one on the ground.
-    let ankle = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
-        .into_iter()
-        .zip(touch)
-        .filter(|&(k, may)| may && obs.conf[k] > 0.0)
-        .map(|(k, _)| k)
-        .max_by(|&a, &b| obs.uv[a].y.total_cmp(&obs.uv[b].y))?;
+    let ankle = standing_ankle(obs, touch)?;
     let eyes = obs.mean_seen(&[coco::LEFT_EYE, coco::RIGHT_EYE])?;
     let foot = floor.intersect(cam.ray(obs.uv[ankle]), ankle_height)?;
     let eye_height = eye_height_over(cam, floor, eyes, foot)?;
     Some(StatureSample::from_eyes(BodyDims::stature_from_eye_height(
         eye_height,
     )))
+}
+
+/// The standing ankle of `obs`: of the seen ankles whose foot may `touch`
+/// the floor (left, right), the lower in the image, the one on the
+/// ground. None when no such foot is seen.
+pub fn standing_ankle(obs: &Observation, touch: [bool; 2]) -> Option<usize> {
+    [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
+        .into_iter()
+        .zip(touch)
+        .filter(|&(k, may)| may && obs.conf[k] > 0.0)
+        .map(|(k, _)| k)
+        .max_by(|&a, &b| obs.uv[a].y.total_cmp(&obs.uv[b].y))
 }
 
 /// The height above the floor at which the eyes' ray (`eyes`, ideal

@@ -732,10 +732,7 @@ impl Tracker {
         fit::fit(&prob, &mut q, schedule, self.solver, &mut self.ws);
         // A mover partly behind someone nearer, or with no foot on the
         // floor: their size moves their depth (`sizing`).
-        let floored = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE]
-            .into_iter()
-            .zip(touch)
-            .any(|(k, may)| may && obs.conf[k] > 0.0);
+        let floored = stature::standing_ankle(obs, touch).is_some();
         let ratio = (t.posture == Posture::Standing
             && (self.overlapped_now[i] || !floored)
             && t.vel_mean.length() >= sizing::MOVING_SPEED)
