@@ -2,8 +2,9 @@
 //! detections, associates them with the tracked skeletons (paper 4.3, eq. 4),
 //! fits every matched skeleton (eq. 1), starts candidates from unassigned
 //! detections, starts a drifted track again from the detection over it
-//! (both in `starts.rs`) and ends tracks whose detections vanish (the scene
-//! update).
+//! (both in `starts.rs`), keeps tracks hidden behind someone nearer or gone
+//! out of view (`hiding.rs`) and ends tracks whose detections vanish (the
+//! scene update); the prediction between fits is in `motion.rs`.
 //!
 //! Design: all per-track state lives in slots allocated at start-up (at most
 //! `max_persons`), all per-frame buffers are sized at start-up for
@@ -31,8 +32,16 @@ use crate::fit::{
 use crate::formats::DetPerson;
 use glam::{DMat2, DVec2, DVec3};
 
+#[path = "hiding.rs"]
+mod hiding;
+#[path = "motion.rs"]
+mod motion;
 #[path = "starts.rs"]
 mod starts;
+
+use hiding::*;
+pub use motion::REF_DT;
+use motion::*;
 
 /// Detections considered per frame.
 pub const MAX_DETECTIONS: usize = 32;
@@ -46,13 +55,6 @@ const LIMB_DOFS: std::ops::RangeInclusive<usize> = dof::L_SHOULDER..=dof::R_KNEE
 const LIMB_TIE_ENERGY: f64 = 0.25;
 /// Fewest keypoints a detection and a track must share to be compared.
 const MIN_SHARED: usize = 3;
-/// Weight of the previous velocity in the smoothed velocity that predicts the
-/// next frame (0 = the last frame difference alone, the plain constant-
-/// velocity model, which feeds every frame's noise into the prediction).
-const VELOCITY_SMOOTHING: f64 = 0.6;
-/// A coasting track whose projection keeps fewer sites in the image has
-/// gone out of view (`coast`).
-const MIN_SITES_IN_VIEW: usize = 5;
 /// A standing candidate confirmed with its root this close (m) to where a
 /// standing track went out of view (`away`, held for `away_s`), or
 /// to where one lost in view was unlisted or has coasted to since, is
@@ -64,42 +66,6 @@ const MIN_SITES_IN_VIEW: usize = 5;
 /// of the near-equals, as a wider circle takes in more of whoever else
 /// enters there.
 const BACK_M: f64 = 1.5;
-/// A confirmed track that was hidden behind a nearer person and that the
-/// gated assignment left unmatched may still take an unassigned detection
-/// over its predicted box (half of the smaller box or more) costing up to
-/// this many gates: the person coming out from behind the other.
-const SECOND_CHANCE_GATES: f64 = 2.5;
-/// A track moving faster than this (m/s) is not kept while hidden: a
-/// walker's or a runner's path behind someone is not its prediction's (they
-/// turn, stop, come out elsewhere), and a kept track would double them.
-const HIDDEN_MAX_SPEED: f64 = 1.5;
-/// A hidden track whose mean speed (HIDDEN_VELOCITY_S) is below this, m/s,
-/// stays hidden while any of its predicted box lies under the nearer
-/// person's detection; half of it is needed to become hidden. A still
-/// person's cover comes and goes with the box of the one before them: in
-/// the cabin with the default config (seed 4) a rear passenger's hidden
-/// track, moving 3 cm/s, was no longer hidden once the front passenger's
-/// detection covered a little less than half of it, and died at
-/// `death_s`, the passenger uncounted for the last 2.7 s. Walkers are left
-/// to the half: for every hidden track alike, 24 tuning seeds, street
-/// duplicates went 129 -> 199 (a quarter covered) and 228 (any), kept past
-/// where the walkers came out. Measured at 0.1 and 0.2 m/s.
-const HIDDEN_STILL_SPEED: f64 = 0.2;
-/// Time constant (s) of the root's mean velocity, which a hidden track
-/// coasts at across the line of sight (`coast`). The smoothed velocity
-/// answers within a few frames, and a person half behind someone nearer is
-/// fitted from the few keypoints left to see: in kiosk seeds 16 and 19 the
-/// dancer's last fits before they were hidden took the track from 0.3-0.5
-/// to 1.1 m/s while they danced in place; coasting at that, the hidden
-/// track left them within 0.3-1.2 s (16: it died, the dancer uncounted
-/// for 2.6 s, count 0.775; 19: the dancer born again beside it, 19
-/// duplicate person-frames). Along the line of sight a hidden person's
-/// depth is not seen at all (the mean keeps a drift in depth: seed 14's
-/// dancer, fitted half seen, ran from 5.5 to 8.9 m). Measured on the
-/// tuning part's 24 seeds: 0.93, 0.967 and 0.98 a frame (kiosk 1, 0 and 0
-/// duplicates, 26 before), the mean alone (55) and the smoothed velocity
-/// without its depth (20).
-const HIDDEN_VELOCITY_S: f64 = 1.0;
 /// A last fit holding the eyes under this share of stature (standing
 /// straight: 0.936) shows someone not upright, whose eye height is no
 /// height sample (`refine_height`). The fit's own straight-legged walkers
@@ -109,59 +75,6 @@ const HIDDEN_VELOCITY_S: f64 = 1.0;
 /// sitter's 139.9 -> 134.8 mm, counts, switches and duplicates unchanged;
 /// at 0.90 the sitter's 124.9 but street duplicates 87 -> 113.
 const UPRIGHT_EYE_SHARE: f64 = 0.86;
-/// A standing candidate confirmed with its root within `come_out_radius`
-/// of the predicted root of a standing track hidden behind someone else is
-/// that track's person, come out from behind them where the prediction did
-/// not go (`starts.rs`' `whose`), and takes the hidden track's id. This is
-/// the radius near the camera (m). Found on
-/// the held-out kiosk's seed 105 (a dancer who crossed behind the striker
-/// and stopped there was predicted on past them, and born again beside the
-/// hidden track when they came out); chosen on the tuning part alone, 24
-/// seeds: at 0.5, 0.75, 1 and 1.5 m street duplicates 140 -> 129, 129,
-/// 116, 111 person-frames, the kiosk's with exact keypoints 42 -> 0 at
-/// each; from 0.75 m on, a rear passenger getting into the car (default
-/// config, so no seat seen) took the id of the one beside them, hidden
-/// behind the driver (cabin seed 18, count 0.73 -> 0.42). Seated people
-/// are left out for the same reason.
-const COME_OUT_M: f64 = 0.5;
-/// Farther away the come-out radius is this share of the hidden track's
-/// depth, up to COME_OUT_MAX_M: a new track's first fits and a hidden
-/// one's prediction both err in proportion to depth (a root error of 3-6 %
-/// of depth while seen, more while hidden). In street tuning seed 24 a
-/// walker hidden behind two people at 5.3 m came out 0.6 m from the hidden
-/// track's prediction and was born again, the hidden track living on for
-/// 20 frames beside the others (20 duplicate person-frames). Chosen on the
-/// tuning part (street and kiosk 48 seeds, street and kiosk with exact
-/// keypoints 24, moves, cabin with the default and the in-car config,
-/// approach, crossing, crowds 24; `mocapd fit` and `eval` per seed), street
-/// count / ID switches / duplicates: 0.5 m alone 0.958 / 99 / 103 (exact
-/// 0.969 / 30 / 70); a share of 0.15: 0.957 / 98 / 82; 0.2 and 0.25: 0.957
-/// / 96 / 76 (exact 0.973 / 28 / 29), the same capped at 1 or 1.2 m; 0.3:
-/// 0.957 / 98 / 76; the radius growing from 0.5 m at 1 or 2 m/s over the
-/// time hidden (up to 0.2 of depth): 98 / 102, 97 / 99. Every other scene
-/// identical at each. The cap keeps a far person's radius to what a
-/// walker covers in a second of being hidden.
-const COME_OUT_DEPTH_SHARE: f64 = 0.2;
-const COME_OUT_MAX_M: f64 = 1.0;
-/// Fastest a root is predicted to move towards or away from the camera,
-/// m/s (a jog; people cross the view faster than they close on a camera).
-/// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
-const MAX_RADIAL_SPEED: f64 = 3.0;
-/// The share of its root's velocity a track partly behind someone nearer
-/// (`overlapped_now`) keeps per frame of REF_DT. Its depth is then barely
-/// observed, the fit follows the prediction, and whatever radial velocity
-/// the prediction carries sustains itself: in the kiosk a dancer behind
-/// the striker went from 4.3 to 7.1 m in 0.9 s, matched all along (true
-/// 4.4-4.9 m), and was later born again. Decayed (a time constant of 20
-/// frames, 0.67 s), such a drift runs out sooner; it is not stopped (the
-/// same dancer still reaches 7.3 m). Tuned on the bench's tuning part for
-/// the radial part alone: 0.93, 0.95, 0.97 and 1 (none). The lateral part
-/// decays too since fits from a few keypoints gave it as well: in kiosk
-/// seed 2 the dancer, fitted from 5-7 keypoints, then hidden, coasted at
-/// 1.4 m/s out from behind the striker within 0.2 s, was no longer hidden
-/// and died at `death_s` (with FLIP_AFTER_SWAPS; measured with it, not
-/// tuned again).
-const OVERLAPPED_VELOCITY_KEEP: f64 = 0.95;
 /// A track matched this many frames in a row to its detection with left
 /// and right swapped (`association_cost`) is started again from the
 /// detection as labelled (`restart`), facing where the labels say. The
@@ -185,15 +98,6 @@ const MIRROR_AFTER: u32 = 2;
 /// turned to that side (a profile puts it about 0.2 torsos beside them).
 /// Measured at 0.05, 0.1 and 0.15.
 const MIRROR_NOSE_SHARE: f64 = 0.1;
-/// The frame interval the motion priors were tuned at (30 fps). Velocities
-/// are per second, and the smoothing and the acceleration weight are scaled
-/// from this interval to the actual one, so dropped frames or another frame
-/// rate change the precision, not the model.
-pub const REF_DT: f64 = 1.0 / 30.0;
-/// Frame intervals are clamped to this range: a repeated timestamp still
-/// moves time on, and after a long gap the velocity is not extrapolated
-/// over more than a second.
-const DT_RANGE: (f64, f64) = (1e-3, 1.0);
 /// Exponent of the acceleration weight's scaling, (REF_DT / dt)^k: the
 /// prediction error of a constant-velocity model grows with the interval,
 /// so the prior relaxes where frames were dropped.
@@ -547,80 +451,6 @@ impl Tracker {
         }
     }
 
-    /// Gives each hidden confirmed track the gated assignment left unmatched the
-    /// unassigned detection over its predicted box that costs least, if
-    /// within SECOND_CHANCE_GATES gates; the nearest tracks choose first.
-    fn second_chance(&mut self, nd: usize) {
-        let gate = SECOND_CHANCE_GATES * self.track_cfg.gate;
-        let mut waiting = std::mem::take(&mut self.waiting);
-        waiting.clear();
-        waiting.extend((0..self.tracks.len()).filter(|&i| {
-            let t = &self.tracks[i];
-            t.active
-                && t.life.is_confirmed()
-                && t.hidden_by.is_some()
-                && self.row_match[i].is_none()
-        }));
-        waiting
-            .sort_unstable_by(|&a, &b| depth(&self.tracks[a]).total_cmp(&depth(&self.tracks[b])));
-        for &i in &waiting {
-            let Some(pred) = predicted_box(&self.tracks[i]) else {
-                continue;
-            };
-            let best = (0..nd)
-                .filter(|&j| !self.det_taken[j] && self.covers(j, pred, 0.5))
-                .map(|j| (j, self.cost[i * nd + j]))
-                .filter(|&(_, c)| c <= gate)
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((j, _)) = best {
-                self.row_match[i] = Some(j);
-                self.det_taken[j] = true;
-                self.stats.second_chances += 1;
-            }
-        }
-        self.waiting = waiting;
-    }
-
-    /// Whether detection `j`'s seen box and `area` overlap by `share` of
-    /// the smaller one or more (0: at all).
-    fn covers(&self, j: usize, area: (DVec2, DVec2), share: f64) -> bool {
-        init::seen_box(&self.obs[j]).is_some_and(|b| coco::boxes_overlap(area, b, share))
-    }
-
-    /// The track confirmed track `i` is hidden behind, if it is: its
-    /// predicted box lies half or more under the detection of that nearer
-    /// track matched this frame (any of it, for a still track hidden
-    /// already: HIDDEN_STILL_SPEED), and it moves slowly enough
-    /// (HIDDEN_MAX_SPEED) for its prediction to hold while hidden. Never
-    /// with `occlusion_s = 0`.
-    fn hidden(&self, i: usize) -> Option<usize> {
-        let me = &self.tracks[i];
-        if !(me.active && me.life.is_confirmed() && !me.away) || self.track_cfg.occlusion_s <= 0.0 {
-            return None;
-        }
-        let speed = root(&me.vel).length();
-        predicted_box(me)
-            .filter(|_| speed < HIDDEN_MAX_SPEED)
-            .and_then(|pred| {
-                // Once hidden, a still person stays hidden while any of
-                // them is covered (HIDDEN_STILL_SPEED).
-                let still = me.hidden_by.is_some() && me.vel_mean.length() < HIDDEN_STILL_SPEED;
-                self.occluder(i, pred, if still { 0.0 } else { 0.5 })
-            })
-    }
-
-    /// A track nearer than track `i`, matched this frame, whose detection
-    /// covers `area` by `share` (`covers`).
-    fn occluder(&self, i: usize, area: (DVec2, DVec2), share: f64) -> Option<usize> {
-        let me = &self.tracks[i];
-        (0..self.tracks.len()).find(|&k| {
-            let (o, Some(j)) = (&self.tracks[k], self.row_match[k]) else {
-                return false;
-            };
-            k != i && o.active && depth(o) < depth(me) && self.covers(j, area, share)
-        })
-    }
-
     /// Undistorts the detections into `self.obs`, best score first.
     fn load_detections(&mut self, persons: &[DetPerson]) -> usize {
         self.order.clear();
@@ -757,79 +587,6 @@ impl Tracker {
         // by the bottom edge would flicker out of the count).
         t.in_view |= init::upper_seen(obs);
     }
-
-    /// No detection for track `i`: it moves on at its root's velocity (a
-    /// person walking out of view leaves it), or `hidden` behind someone
-    /// nearer at its mean velocity across the line of sight
-    /// (`hide_velocity`), limbs held; it ends once it left the image.
-    fn coast(&mut self, i: usize, hidden: Option<usize>) -> Option<Event> {
-        let t = &mut self.tracks[i];
-        t.in_clear = false;
-        if hidden.is_some() {
-            hide_velocity(t, self.dt);
-        }
-        let mut q = t.q;
-        q[dof::TX..=dof::TZ].copy_from_slice(&t.q_pred[dof::TX..=dof::TZ]);
-        t.skel.forward(&q, &mut self.ws.pose);
-        commit(&self.cam, t, q, &self.ws.pose, self.dt);
-        t.conf = [0.0; NUM_KEYPOINTS];
-        let hold =
-            t.life.is_confirmed() && t.posture == Posture::Standing && self.track_cfg.away_s > 0.0;
-        let gone = !init::sites_in_image(&self.cam, &t.sites, MIN_SITES_IN_VIEW);
-        if gone || t.away {
-            // Gone out of view, or held already: a standing confirmed
-            // person is held (frozen where they went, if gone), uncounted,
-            // in case they come back (`whose`); anyone else has left.
-            if !hold {
-                return t.life.force_delete();
-            }
-            if gone {
-                t.vel = [0.0; NUM_DOFS];
-                t.vel_mean = DVec3::ZERO;
-            }
-            return self.hold(i);
-        }
-        if hidden.is_some() {
-            self.stats.hidden += 1;
-            t.hidden_by = hidden;
-            return t.life.on_hidden(self.dt, &self.life);
-        }
-        let mut probe = t.life;
-        let ev = probe.on_miss(self.dt, &self.life);
-        if ev.is_some() && hold {
-            // Lost in view past `death_s`: held the same way (`hold`),
-            // coasting on at its mean velocity, limbs still.
-            let v = t.vel_mean;
-            t.vel = [0.0; NUM_DOFS];
-            t.vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
-            return self.hold(i);
-        }
-        t.life = probe;
-        ev
-    }
-
-    /// Holds track `i`, unlisted and uncounted, until `away_s` after its
-    /// last hit in case its person comes back (`whose`): one gone out of
-    /// view, and one missed in view for `death_s` while not hidden behind
-    /// anyone (a runner too fast to count as hidden, a detector's lapse),
-    /// which was deleted there before. That second case, 48 tuning seeds:
-    /// street ID switches 141 -> 130 (exact keypoints 113 -> 107), kiosk
-    /// 10 -> 7 (8 -> 5), every other figure identical (both held for
-    /// `occlusion_s`, 1.5 s, then). Held for 1.5, 2, 3, 4 and 6 s instead
-    /// (48 tuning seeds): street ID switches 130, 120, 108, 102, 95, every
-    /// count and duplicate identical (a held track is never listed); the
-    /// longer, the later a `left` event, so the default is 3 s.
-    fn hold(&mut self, i: usize) -> Option<Event> {
-        let t = &mut self.tracks[i];
-        if !t.away {
-            t.held_at = root(&t.q);
-        }
-        t.away = true;
-        t.in_view = false;
-        t.hidden_by = None;
-        self.stats.away += 1;
-        t.life.on_away(self.dt, &self.life)
-    }
 }
 
 /// The fit's weights for a person of `size_px` raw pixels, `dt` seconds
@@ -954,103 +711,6 @@ fn ground(cam: &Camera, skel: &Skeleton, touch: [bool; 2], obs: &Observation) ->
 /// ankles among them.
 fn prior_weighs(obs: &Observation, seen: usize) -> bool {
     seen >= PRIOR_MIN_KEYPOINTS && coco::KNEES_AND_ANKLES.iter().all(|&k| obs.conf[k] > 0.0)
-}
-
-/// The root's three translation parameters of `q` (or of their velocity),
-/// camera frame.
-fn root(q: &[f64; NUM_DOFS]) -> DVec3 {
-    DVec3::from_slice(&q[dof::TX..=dof::TZ])
-}
-
-/// How far from hidden track `t`'s predicted root a person who comes out
-/// from behind someone may be confirmed and still be them (COME_OUT_M,
-/// COME_OUT_DEPTH_SHARE, COME_OUT_MAX_M), m.
-pub(super) fn come_out_radius(t: &Track) -> f64 {
-    (COME_OUT_DEPTH_SHARE * depth(t)).clamp(COME_OUT_M, COME_OUT_MAX_M)
-}
-
-/// A hidden track moves on at its mean velocity (HIDDEN_VELOCITY_S) without
-/// the part along its line of sight; so does its prediction `dt` on.
-fn hide_velocity(t: &mut Track, dt: f64) {
-    let at = root(&t.q);
-    let ray = at.normalize_or_zero();
-    t.vel_mean -= ray * t.vel_mean.dot(ray);
-    for (a, v) in t.vel_mean.to_array().into_iter().enumerate() {
-        t.vel[dof::TX + a] = v;
-        t.q_pred[dof::TX + a] = at[a] + v * dt;
-    }
-}
-
-/// Stores a fitted pose, `dt` seconds after the previous one, and updates
-/// the smoothed velocity (its time constant is the same at any frame rate).
-fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64) {
-    let keep = VELOCITY_SMOOTHING.powf(dt / REF_DT);
-    for d in 0..NUM_DOFS {
-        t.vel[d] = if t.fitted == 0 {
-            0.0
-        } else {
-            keep * t.vel[d] + (1.0 - keep) * (q[d] - t.q[d]) / dt
-        };
-    }
-    cap_radial_speed(&mut t.vel, &q);
-    t.vel_mean = if t.fitted == 0 {
-        DVec3::ZERO
-    } else {
-        let keep = (-dt / HIDDEN_VELOCITY_S).exp();
-        keep * t.vel_mean + (1.0 - keep) * (root(&q) - root(&t.q)) / dt
-    };
-    t.q = q;
-    t.fitted += 1;
-    for k in 0..NUM_KEYPOINTS {
-        t.sites[k] = t.skel.site(pose, k);
-    }
-    t.in_view = init::in_view(cam, &t.sites);
-}
-
-/// Caps the root velocity's component along the line of sight to
-/// MAX_RADIAL_SPEED, keeping the rest. Depth is what one camera measures
-/// worst: a fit that jumps in depth gave its track a velocity the
-/// acceleration prior then held, and the track flew away, matched or
-/// coasting (a street walker's track at 1 m a frame, a half-seen person's
-/// at 0.25).
-fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
-    let v = root(vel);
-    let ray = root(q).normalize_or_zero();
-    let radial = v.dot(ray);
-    let new = radial.clamp(-MAX_RADIAL_SPEED, MAX_RADIAL_SPEED);
-    if new != radial {
-        let v = v + ray * (new - radial);
-        vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
-    }
-}
-
-/// Constant (smoothed) velocity prediction of `t` for this frame, `dt`
-/// seconds on, and its projection; a track in the clear moves towards or
-/// away from the camera at its speed along its facing (`heading`).
-fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
-    if t.in_clear {
-        let (facing, up) = (heading::facing(&t.skel, &t.q), heading::up(&t.skel));
-        let v = heading::radial_from_facing(root(&t.vel), t.vel_mean, root(&t.q), facing, up);
-        t.vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
-        cap_radial_speed(&mut t.vel, &t.q);
-    }
-    for d in 0..NUM_DOFS {
-        t.q_pred[d] = t.q[d] + t.vel[d] * dt;
-    }
-    t.skel.forward(&t.q_pred, pose);
-    for k in 0..NUM_KEYPOINTS {
-        let p = t.skel.site(pose, k);
-        t.pred_ok[k] = p.z > 0.05;
-        t.pred_uv[k] = if t.pred_ok[k] {
-            cam.project(p)
-        } else {
-            DVec2::ZERO
-        };
-    }
-    let mid = |a: usize, b: usize| (t.pred_uv[a] + t.pred_uv[b]) * 0.5;
-    let torso = mid(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
-        .distance(mid(coco::LEFT_HIP, coco::RIGHT_HIP));
-    t.pred_size = torso.max(5.0);
 }
 
 /// Paper eq. 4, normalised: the confidence-weighted mean distance between the

@@ -1,0 +1,138 @@
+//! A track's motion between fits: the constant-velocity prediction of the
+//! next frame and its projection (`predict`, with the radial part from the
+//! facing, `heading`), storing a fit and updating the root's smoothed and
+//! mean velocities (`commit`), and the cap on the radial speed; with the
+//! frame-interval handling every velocity is scaled by.
+
+use super::*;
+
+/// Weight of the previous velocity in the smoothed velocity that predicts the
+/// next frame (0 = the last frame difference alone, the plain constant-
+/// velocity model, which feeds every frame's noise into the prediction).
+pub(super) const VELOCITY_SMOOTHING: f64 = 0.6;
+
+/// Time constant (s) of the root's mean velocity, which a hidden track
+/// coasts at across the line of sight (`coast`). The smoothed velocity
+/// answers within a few frames, and a person half behind someone nearer is
+/// fitted from the few keypoints left to see: in kiosk seeds 16 and 19 the
+/// dancer's last fits before they were hidden took the track from 0.3-0.5
+/// to 1.1 m/s while they danced in place; coasting at that, the hidden
+/// track left them within 0.3-1.2 s (16: it died, the dancer uncounted
+/// for 2.6 s, count 0.775; 19: the dancer born again beside it, 19
+/// duplicate person-frames). Along the line of sight a hidden person's
+/// depth is not seen at all (the mean keeps a drift in depth: seed 14's
+/// dancer, fitted half seen, ran from 5.5 to 8.9 m). Measured on the
+/// tuning part's 24 seeds: 0.93, 0.967 and 0.98 a frame (kiosk 1, 0 and 0
+/// duplicates, 26 before), the mean alone (55) and the smoothed velocity
+/// without its depth (20).
+pub(super) const HIDDEN_VELOCITY_S: f64 = 1.0;
+
+/// Fastest a root is predicted to move towards or away from the camera,
+/// m/s (a jog; people cross the view faster than they close on a camera).
+/// Tuned on the bench's tuning part: 2, 3, 4 m/s and uncapped.
+pub(super) const MAX_RADIAL_SPEED: f64 = 3.0;
+
+/// The share of its root's velocity a track partly behind someone nearer
+/// (`overlapped_now`) keeps per frame of REF_DT. Its depth is then barely
+/// observed, the fit follows the prediction, and whatever radial velocity
+/// the prediction carries sustains itself: in the kiosk a dancer behind
+/// the striker went from 4.3 to 7.1 m in 0.9 s, matched all along (true
+/// 4.4-4.9 m), and was later born again. Decayed (a time constant of 20
+/// frames, 0.67 s), such a drift runs out sooner; it is not stopped (the
+/// same dancer still reaches 7.3 m). Tuned on the bench's tuning part for
+/// the radial part alone: 0.93, 0.95, 0.97 and 1 (none). The lateral part
+/// decays too since fits from a few keypoints gave it as well: in kiosk
+/// seed 2 the dancer, fitted from 5-7 keypoints, then hidden, coasted at
+/// 1.4 m/s out from behind the striker within 0.2 s, was no longer hidden
+/// and died at `death_s` (with FLIP_AFTER_SWAPS; measured with it, not
+/// tuned again).
+pub(super) const OVERLAPPED_VELOCITY_KEEP: f64 = 0.95;
+
+/// The frame interval the motion priors were tuned at (30 fps). Velocities
+/// are per second, and the smoothing and the acceleration weight are scaled
+/// from this interval to the actual one, so dropped frames or another frame
+/// rate change the precision, not the model.
+pub const REF_DT: f64 = 1.0 / 30.0;
+
+/// Frame intervals are clamped to this range: a repeated timestamp still
+/// moves time on, and after a long gap the velocity is not extrapolated
+/// over more than a second.
+pub(super) const DT_RANGE: (f64, f64) = (1e-3, 1.0);
+
+/// The root's three translation parameters of `q` (or of their velocity),
+/// camera frame.
+pub(super) fn root(q: &[f64; NUM_DOFS]) -> DVec3 {
+    DVec3::from_slice(&q[dof::TX..=dof::TZ])
+}
+
+/// Stores a fitted pose, `dt` seconds after the previous one, and updates
+/// the smoothed velocity (its time constant is the same at any frame rate).
+pub(super) fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pose, dt: f64) {
+    let keep = VELOCITY_SMOOTHING.powf(dt / REF_DT);
+    for d in 0..NUM_DOFS {
+        t.vel[d] = if t.fitted == 0 {
+            0.0
+        } else {
+            keep * t.vel[d] + (1.0 - keep) * (q[d] - t.q[d]) / dt
+        };
+    }
+    cap_radial_speed(&mut t.vel, &q);
+    t.vel_mean = if t.fitted == 0 {
+        DVec3::ZERO
+    } else {
+        let keep = (-dt / HIDDEN_VELOCITY_S).exp();
+        keep * t.vel_mean + (1.0 - keep) * (root(&q) - root(&t.q)) / dt
+    };
+    t.q = q;
+    t.fitted += 1;
+    for k in 0..NUM_KEYPOINTS {
+        t.sites[k] = t.skel.site(pose, k);
+    }
+    t.in_view = init::in_view(cam, &t.sites);
+}
+
+/// Caps the root velocity's component along the line of sight to
+/// MAX_RADIAL_SPEED, keeping the rest. Depth is what one camera measures
+/// worst: a fit that jumps in depth gave its track a velocity the
+/// acceleration prior then held, and the track flew away, matched or
+/// coasting (a street walker's track at 1 m a frame, a half-seen person's
+/// at 0.25).
+pub(super) fn cap_radial_speed(vel: &mut [f64; NUM_DOFS], q: &[f64; NUM_DOFS]) {
+    let v = root(vel);
+    let ray = root(q).normalize_or_zero();
+    let radial = v.dot(ray);
+    let new = radial.clamp(-MAX_RADIAL_SPEED, MAX_RADIAL_SPEED);
+    if new != radial {
+        let v = v + ray * (new - radial);
+        vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
+    }
+}
+
+/// Constant (smoothed) velocity prediction of `t` for this frame, `dt`
+/// seconds on, and its projection; a track in the clear moves towards or
+/// away from the camera at its speed along its facing (`heading`).
+pub(super) fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
+    if t.in_clear {
+        let (facing, up) = (heading::facing(&t.skel, &t.q), heading::up(&t.skel));
+        let v = heading::radial_from_facing(root(&t.vel), t.vel_mean, root(&t.q), facing, up);
+        t.vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
+        cap_radial_speed(&mut t.vel, &t.q);
+    }
+    for d in 0..NUM_DOFS {
+        t.q_pred[d] = t.q[d] + t.vel[d] * dt;
+    }
+    t.skel.forward(&t.q_pred, pose);
+    for k in 0..NUM_KEYPOINTS {
+        let p = t.skel.site(pose, k);
+        t.pred_ok[k] = p.z > 0.05;
+        t.pred_uv[k] = if t.pred_ok[k] {
+            cam.project(p)
+        } else {
+            DVec2::ZERO
+        };
+    }
+    let mid = |a: usize, b: usize| (t.pred_uv[a] + t.pred_uv[b]) * 0.5;
+    let torso = mid(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
+        .distance(mid(coco::LEFT_HIP, coco::RIGHT_HIP));
+    t.pred_size = torso.max(5.0);
+}
