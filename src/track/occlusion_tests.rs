@@ -390,12 +390,16 @@ fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
 /// hidden track takes them back. Since the knees' robust prior seed 36's
 /// dancer is no longer lost (no refind, no switch, count 0.992), and since
 /// the learned prior weighs people from 12 keypoints with their legs seen
-/// neither is seed 16's; seed 65 holds such a refind: with REFIND_COVER at
-/// 0.5 its dancer is not taken back (count 0.942, 2 duplicate
-/// person-frames), at 0.4 one track keeps them (0.994, 1).
+/// neither is seed 16's; seed 65 held such a refind (with REFIND_COVER at
+/// 0.5 its dancer was not taken back: count 0.942, 2 duplicate
+/// person-frames), until the limbs' twists were held more loosely
+/// (LIMB_TWIST_PRIOR, 2026-12-24): its dancer is no longer lost. Of the
+/// tuning seeds 1-96 none now loses its dancer without the refinds from
+/// 0.4 on; seeds 49, 78 and 90 make them (90: two, none at 0.5), so the
+/// test holds seed 90 to the mechanism and to its outcome.
 #[test]
 fn a_dancer_come_out_with_arms_out_is_found_again_not_doubled() {
-    let (r, stats) = kiosk(65, "");
+    let (r, stats) = kiosk(90, "");
     assert!(stats.refound > 0, "{stats:?}");
     assert_eq!(r.id_switches, 0, "{r}");
     assert!(r.duplicates <= 1, "{r}");
