@@ -34,22 +34,25 @@ impl StatureSample {
 /// meets the floor (at ankle height), and the eyes' ray is brought to the
 /// vertical line through that point (paper 4.1). The standing ankle is the
 /// lower in the image of those that may `touch` the floor (left, right).
-/// None when no such foot or the eyes are not seen, or the geometry is
-/// degenerate.
+/// The eyes stand at `share` of stature (`eye_share` of the last fit; None:
+/// standing straight), never more than standing straight. None when no
+/// such foot or the eyes are not seen, or the geometry is degenerate.
 pub fn height_sample(
     cam: &Camera,
     floor: &Floor,
     obs: &Observation,
     ankle_height: f64,
     touch: [bool; 2],
+    share: Option<f64>,
 ) -> Option<StatureSample> {
     let ankle = standing_ankle(obs, touch)?;
     let eyes = obs.mean_seen(&[coco::LEFT_EYE, coco::RIGHT_EYE])?;
     let foot = floor.intersect(cam.ray(obs.uv[ankle]), ankle_height)?;
     let eye_height = eye_height_over(cam, floor, eyes, foot)?;
-    Some(StatureSample::from_eyes(BodyDims::stature_from_eye_height(
-        eye_height,
-    )))
+    let straight = BodyDims::stature_from_eye_height(eye_height);
+    let upright = BodyDims::eye_height(1.0);
+    let held = share.map_or(1.0, |s| (upright / s).max(1.0));
+    Some(StatureSample::from_eyes(straight * held))
 }
 
 /// The standing ankle of `obs`: of the seen ankles whose foot may `touch`
@@ -318,11 +321,45 @@ pub(super) mod tests {
     fn height_from_the_floor_recovers_stature() {
         for h in [1.5, 1.7, 1.95] {
             let (cam, floor, skel, obs, _) = scene(h);
-            let est = height_sample(&cam, &floor, &obs, skel.dims.ankle_height, [true; 2])
+            let est = height_sample(&cam, &floor, &obs, skel.dims.ankle_height, [true; 2], None)
                 .unwrap()
                 .stature;
             assert!((est - h).abs() < 0.01, "{h}: {est}");
         }
+    }
+
+    /// Someone on bent knees (thighs 0.4 rad forward, knees bent 0.8) holds
+    /// the eyes lower than standing straight: taken for straight they are
+    /// measured short; at the share of stature their pose holds the eyes at
+    /// (`eye_share`, what the tracker passes from the last fit), their
+    /// stature. A share above standing straight's measures no one shorter.
+    #[test]
+    fn someone_on_bent_knees_is_measured_at_the_eyes_share_of_their_pose() {
+        let h = 1.75;
+        let (cam, floor, skel, _, mut q) = scene(h);
+        for (hip, knee) in [(dof::L_HIP, dof::L_KNEE), (dof::R_HIP, dof::R_KNEE)] {
+            (q[hip], q[knee]) = (-0.4, 0.8);
+        }
+        // Down onto the floor again, ankles at ankle height.
+        let drop = floor.lower_ankle_height(&skel.sites(&q)) - skel.dims.ankle_height;
+        for (a, v) in (floor.up * -drop).to_array().into_iter().enumerate() {
+            q[dof::TX + a] += v;
+        }
+        let sites = skel.sites(&q);
+        assert!((floor.lower_ankle_height(&sites) - skel.dims.ankle_height).abs() < 1e-9);
+        let share = eye_share(&floor, &sites, skel.dims.ankle_height, h);
+        assert!(share > 0.86 && share < 0.92, "{share}");
+        let obs = Observation::perfect(&skel, &cam, &q, 0.9);
+        let ankle = skel.dims.ankle_height;
+        let at = |share| height_sample(&cam, &floor, &obs, ankle, [true; 2], share).unwrap();
+        let straight = at(None).stature;
+        assert!(straight < h - 0.05, "{straight}");
+        assert!(
+            (at(Some(share)).stature - h).abs() < 0.01,
+            "{:?}",
+            at(Some(share))
+        );
+        assert_eq!(at(Some(0.99)).stature, straight);
     }
 
     /// The keypoints outside the image not seen, as a detector reports them.
@@ -349,7 +386,7 @@ pub(super) mod tests {
             let ankles = [coco::LEFT_ANKLE, coco::RIGHT_ANKLE].map(|k| obs.conf[k]);
             assert_eq!(ankles, [0.0; 2], "{h}: the feet are out of view");
             assert_eq!(
-                height_sample(&cam, &floor, &obs, skel.dims.ankle_height, [true; 2]),
+                height_sample(&cam, &floor, &obs, skel.dims.ankle_height, [true; 2], None),
                 None
             );
             assert!(legs_below_image(&cam, &obs), "{h}");

@@ -22,7 +22,7 @@ use super::stature::{self, HeightEstimator};
 use crate::body::anthropometry::ADULT_STATURE_SD_M;
 use crate::body::skeleton::dof;
 use crate::body::{BodyDims, Pose, Skeleton, NUM_DOFS};
-use crate::camera::{Camera, Floor};
+use crate::camera::Camera;
 use crate::coco::{self, MIRROR, NUM_KEYPOINTS};
 use crate::config::{Config, FitConfig, TrackingConfig};
 use crate::fit::energy::ACCEL_ROBUST_RAD;
@@ -616,12 +616,25 @@ fn set_stature(t: &mut Track, cam: &Camera, h: f64) {
     t.height_m = h;
 }
 
-/// Adds this frame's height sample while the estimate is not frozen. The
-/// sample takes the eyes for standing straight: a person whose last fit
-/// held them clearly lower (under UPRIGHT_EYE_SHARE of stature: seated,
-/// crouched, bent, sitting down) or who is seen seated gives no sample,
-/// and the frame does not count towards the freeze, so a person first seen
-/// seated is measured once they stand.
+/// Adds this frame's height sample while the estimate is not frozen. A
+/// person whose last fit held the eyes clearly low (under
+/// UPRIGHT_EYE_SHARE of stature: seated, crouched, bent, sitting down) or
+/// who is seen seated gives no sample, and the frame does not count
+/// towards the freeze, so a person first seen seated is measured once
+/// they stand.
+///
+/// The sample takes the eyes at the share of stature the last fit held
+/// them at (from UPRIGHT_EYE_SHARE up to standing straight's 0.936; the
+/// first fit's sample takes them straight). Taken for straight throughout
+/// (until 2026-12-24), people who walk, run and stand on bent knees (the
+/// clips' performers hold their eyes at 0.83-0.90 of stature) were
+/// measured short (street tuning seeds 1-48: walkers 7.1 % short), which
+/// the fit made up for by placing them nearer. Measured on the tuning
+/// part (street and kiosk 48 seeds, then every other tuning scene):
+/// street walkers' roots 2.71 -> 2.23 % of depth, basketball 2.55 ->
+/// 2.23, jumpers 5.15 -> 4.68, walkers 7.1 -> 5.0 % short; kiosk count
+/// 0.977 -> 0.976. A straight-legged fit of someone on bent knees still
+/// measures them short.
 fn refine_height(
     cam: &Camera,
     cfg: &TrackingConfig,
@@ -633,16 +646,18 @@ fn refine_height(
         return;
     }
     let floor = cam.floor.as_ref();
-    let low = |f: &Floor| {
-        stature::eye_share(f, &t.sites, t.skel.dims.ankle_height, t.height_m) < UPRIGHT_EYE_SHARE
-    };
-    if t.fitted > 0 && floor.is_some_and(low) {
+    let ankle_height = t.skel.dims.ankle_height;
+    // Where the last fit held the eyes: the sample takes them there.
+    let share = floor
+        .filter(|_| t.fitted > 0)
+        .map(|f| stature::eye_share(f, &t.sites, ankle_height, t.height_m));
+    if share.is_some_and(|s| s < UPRIGHT_EYE_SHARE) {
         return;
     }
     // Feet on the floor, else the hips and eyes of someone whose legs the
     // image's lower edge cuts off.
     let sample = floor.and_then(|f| {
-        stature::height_sample(cam, f, obs, t.skel.dims.ankle_height, touch).or_else(|| {
+        stature::height_sample(cam, f, obs, ankle_height, touch, share).or_else(|| {
             if !stature::legs_below_image(cam, obs) {
                 return None;
             }
