@@ -116,6 +116,25 @@ const ACCEL_DT_EXPONENT: i32 = 2;
 /// torso or the legs or both seen, 11 or 12 of the 12 body keypoints
 /// (README, "Whose legs show: where the learned prior weighs").
 const PRIOR_MIN_KEYPOINTS: usize = 12;
+/// The share of `fit.w_pose` (the pull towards the neutral posture) that
+/// weighs a fit the learned prior weighs (`prior_weighs`: seen from 12
+/// keypoints or more, the knees and ankles among them). Over someone seen
+/// whole the image tells the pose, and the full pull held a bender's
+/// trunk and knees, a striker's arms and a sitter's thighs nearer
+/// standing straight than the image showed; over someone seen in part it
+/// holds what the image does not show, and a weaker pull everywhere lost
+/// the kiosk's dancer half hidden behind the striker (tuning seed 51: the
+/// fit drifted 1.2 m away in depth and was lost, count 0.994 -> 0.564 at
+/// w_pose 1.5). Chosen on the tuning part (street and kiosk 48 seeds,
+/// kiosk 49-96, moves, then every other tuning scene; `mocapd fit` and
+/// `eval` per seed) at 1 (before), 0.67, 0.5 and 0.33: at 0.5 benders
+/// 147.4 -> 133.1 mm (kiosk 49-96: 146.1 -> 129.4), strikers 107.5 ->
+/// 101.2, the sitter 108.6 -> 92.9, kicks 90.1 -> 82.3, runners 149.2 ->
+/// 145.8, jumpers 106.4 -> 103.2, walkers 86.1 -> 84.8; street 0.960 / 49
+/// / 50 -> 0.961 / 46 / 46, kiosk 49-96 0.977 / 5 / 2 -> 0.978 / 4 / 1;
+/// the scripted walk 52.1 -> 52.4, the turn 37.6 -> 39.0. At 0.33 kiosk
+/// 49-96 duplicates 6, at 0.67 20.
+const POSE_SHARE_SEEN_WHOLE: f64 = 0.5;
 /// Fewest keypoints a standing person's detection partly behind someone
 /// nearer (`overlapped_now`) must show for its size to count as its own,
 /// its depth then fitted with `fit.accel_depth`'s soft weight; with fewer,
@@ -524,7 +543,9 @@ impl Tracker {
             t.posture,
         );
         let seen = init::seen(obs);
-        if !prior_weighs(obs, seen) {
+        if prior_weighs(obs, seen) {
+            w.w_pose *= POSE_SHARE_SEEN_WHOLE;
+        } else {
             w.w_prior = 0.0;
         }
         let sized = t.posture == Posture::Standing && seen >= SIZED_MIN_KEYPOINTS;

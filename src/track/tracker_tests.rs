@@ -168,6 +168,20 @@ fn the_learned_prior_weighs_only_people_whose_legs_show() {
     assert_eq!(moved(&eleven), 0.0, "11 keypoints");
 }
 
+/// Kiosk seed 20 (tuning part): the bender, seen whole, bends trunk, hips
+/// and knees further than the full pull to the neutral posture let the
+/// fit follow (bend 139.7 mm); with the pull halved for people seen
+/// whole (POSE_SHARE_SEEN_WHOLE) it follows them (106.3 mm), and the
+/// others in view stay counted.
+#[test]
+fn a_bender_seen_whole_is_fitted_as_far_as_they_bend() {
+    let (r, _) = kiosk(20, "");
+    let bender = scored(&r, "bend");
+    assert!(bender.mpjpe_mm < 120.0, "{r}");
+    assert!(r.count_accuracy >= 0.97, "{r}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+}
+
 /// Moves seed 4 (tuning part): the squatter at 5.9 m behind the sitter
 /// shows head and shoulders, the ankles only as the detector's guesses.
 /// The fit held the hidden feet on the floor, and a standing model held
