@@ -74,7 +74,8 @@ const ARM_PRIOR: f64 = 0.15;
 /// The limbs' twists (the upper arms' and the thighs' turn about their
 /// own axis, which sets the plane an elbow or a knee bends in) show in 2D
 /// only through the bent limb, so they are held more firmly than the
-/// limbs' swings. At 1.5 (set with the scripted scenes) they held a
+/// arms' swings (ARM_PRIOR), as firmly as the legs'. At 1.5 (set with the
+/// scripted scenes) they held a
 /// striker's bent arm or a bender's knee in a plane the image did not
 /// show. Chosen on the tuning part (street and kiosk 48 seeds, then every
 /// other tuning scene; `mocapd fit` and `eval` per seed) at 1.5, 0.75,
