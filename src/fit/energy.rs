@@ -75,15 +75,14 @@ const ARM_PRIOR: f64 = 0.15;
 /// own axis, which sets the plane an elbow or a knee bends in) show in 2D
 /// only through the bent limb, so they are held more firmly than the
 /// arms' swings (ARM_PRIOR), as firmly as the legs'. At 1.5 (set with the
-/// scripted scenes) they held a
-/// striker's bent arm or a bender's knee in a plane the image did not
-/// show. Chosen on the tuning part (street and kiosk 48 seeds, then every
-/// other tuning scene; `mocapd fit` and `eval` per seed) at 1.5, 0.75,
-/// 0.5, 0.47, 0.3 and 0: at 0.5 street walkers 91.1 -> 87.9 mm, basketball
-/// 108.5 -> 106.2, benders 153.5 -> 147.6, strikers 110.0 -> 107.7, the
-/// sitter 119.8 -> 111.6, kiosk count 0.970 -> 0.977, roots and the
-/// scripted walk (53.7 -> 52.7) as before; at 0.3 street switches 52 ->
-/// 61, at 0 runners 146.7 -> 161.4.
+/// scripted scenes) they held a striker's bent arm or a bender's knee in
+/// a plane the image did not show. Chosen on the tuning part (street and
+/// kiosk 48 seeds, then every other tuning scene; `mocapd fit` and `eval`
+/// per seed) at 1.5, 0.75, 0.5, 0.47, 0.3 and 0: at 0.5 street walkers
+/// 91.1 -> 87.9 mm, basketball 108.5 -> 106.2, benders 153.5 -> 147.6,
+/// strikers 110.0 -> 107.7, the sitter 119.8 -> 111.6, kiosk count 0.970
+/// -> 0.977, roots and the scripted walk (53.7 -> 52.7) as before; at 0.3
+/// street switches 52 -> 61, at 0 runners 146.7 -> 161.4.
 const LIMB_TWIST_PRIOR: f64 = 0.5;
 const LEG_PRIOR: f64 = 0.5;
 /// Beyond this bend from neutral (rad) the knees' pose prior grows only
