@@ -401,8 +401,7 @@ fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
 fn a_dancer_come_out_with_arms_out_is_found_again_not_doubled() {
     let (r, stats) = kiosk(90, "");
     assert!(stats.refound > 0, "{stats:?}");
-    assert_eq!(r.id_switches, 0, "{r}");
-    assert!(r.duplicates <= 1, "{r}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
     assert!(r.count_accuracy >= 0.99, "{r}");
 }
 
