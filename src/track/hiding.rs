@@ -4,7 +4,8 @@
 //! its mean velocity across the line of sight (`coast`, `hide_velocity`),
 //! and held, uncounted, once gone out of view or lost in view, in case its
 //! person comes back (`hold`); the radius within which a candidate born
-//! out from behind someone is the hidden person (`come_out_radius`).
+//! out from behind someone is the hidden person (`come_out_radius`), and
+//! whether a person stays in place (`in_place`).
 
 use super::*;
 
@@ -20,6 +21,29 @@ pub(super) const SECOND_CHANCE_GATES: f64 = 2.5;
 /// walker's or a runner's path behind someone is not its prediction's (they
 /// turn, stop, come out elsewhere), and a kept track would double them.
 pub(super) const HIDDEN_MAX_SPEED: f64 = 1.5;
+/// A person whose root has stayed this close to its mean position, on
+/// average over IN_PLACE_S, m, for IN_PLACE_MIN_S or longer, stays in place
+/// (`in_place`): they dance, punch, kick or play on the spot, and are
+/// hidden behind someone nearer at any speed. Their fits from the few
+/// keypoints left to see as they go behind someone give them speeds they do
+/// not have (kiosk tuning seed 28: a dancer going behind the striker at
+/// 0.8 m/s, fitted at 1.9 from 6-11 keypoints, was not hidden, died at
+/// `death_s`, uncounted for 2.3 s and born again with a new id, count
+/// 0.80; street seed 39: a basketball player behind the jumper for 3.6 s,
+/// fitted at 1.7 m/s, the same, count 0.68). Chosen on the tuning part (48 street and kiosk seeds, kiosk
+/// 49-96): street count / ID switches / duplicates 0.961 / 46 / 46, kiosk
+/// 0.977 / 2 / 3, kiosk 49-96 0.978 / 4 / 1 without; at 0.4 m 0.961 / 46 /
+/// 46, 0.981 / 1 / 2, 0.987 / 3 / 2; at 0.5 0.968 / 45 / 46, 0.982 / 1 /
+/// 1, 0.987 / 1 / 2; at 0.6 0.968 / 43 / 45, 0.982 / 1 / 1, 0.987 / 1 / 2;
+/// at 0.8 0.969 / 42 / 52; at 1.0 0.970 / 44 / 75 (runners who turn on
+/// their track, hidden and predicted without their speed). Any track
+/// within 1 m of its mean position instead: runners' roots 4.44 -> 4.69 %.
+pub(super) const IN_PLACE_ROAM_M: f64 = 0.6;
+/// How long a track's mean position must have run before it may count as
+/// in place (s): a new track's mean is where it is. At 1 s street
+/// duplicates 45 -> 152 (walkers and runners hidden as if in place); 3 s
+/// as 2 s but for the kiosk (duplicates 1 -> 2).
+pub(super) const IN_PLACE_MIN_S: f64 = 2.0;
 /// A hidden track whose mean speed (HIDDEN_VELOCITY_S) is below this, m/s,
 /// stays hidden while any of its predicted box lies under the nearer
 /// person's detection; half of it is needed to become hidden. A still
@@ -112,8 +136,8 @@ impl Tracker {
     /// predicted box lies half or more under the detection of that nearer
     /// track matched this frame (any of it, for a still track hidden
     /// already: HIDDEN_STILL_SPEED), and it moves slowly enough
-    /// (HIDDEN_MAX_SPEED) for its prediction to hold while hidden. Never
-    /// with `occlusion_s = 0`.
+    /// (HIDDEN_MAX_SPEED) or stays in place (`in_place`) for its prediction
+    /// to hold while hidden. Never with `occlusion_s = 0`.
     pub(super) fn hidden(&self, i: usize) -> Option<usize> {
         let me = &self.tracks[i];
         if !(me.active && me.life.is_confirmed() && !me.away) || self.track_cfg.occlusion_s <= 0.0 {
@@ -121,7 +145,7 @@ impl Tracker {
         }
         let speed = root(&me.vel).length();
         predicted_box(me)
-            .filter(|_| speed < HIDDEN_MAX_SPEED)
+            .filter(|_| speed < HIDDEN_MAX_SPEED || in_place(me))
             .and_then(|pred| {
                 // Once hidden, a still person stays hidden while any of
                 // them is covered (HIDDEN_STILL_SPEED).
@@ -233,4 +257,11 @@ pub(super) fn hide_velocity(t: &mut Track, dt: f64) {
         t.vel[dof::TX + a] = v;
         t.q_pred[dof::TX + a] = at[a] + v * dt;
     }
+}
+
+/// Whether track `t`'s person stays in place: its root has stayed within
+/// IN_PLACE_ROAM_M of its mean position, on average, for IN_PLACE_MIN_S or
+/// longer.
+pub(super) fn in_place(t: &Track) -> bool {
+    t.home_s >= IN_PLACE_MIN_S && t.roam < IN_PLACE_ROAM_M
 }

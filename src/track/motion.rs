@@ -1,8 +1,9 @@
 //! A track's motion between fits: the constant-velocity prediction of the
 //! next frame and its projection (`predict`, with the radial part from the
 //! facing, `heading`), storing a fit and updating the root's smoothed and
-//! mean velocities (`commit`), and the cap on the radial speed; with the
-//! frame-interval handling every velocity is scaled by.
+//! mean velocities and its mean place (`commit`), and the cap on the
+//! radial speed; with the frame-interval handling every velocity is scaled
+//! by.
 
 use super::*;
 
@@ -26,6 +27,11 @@ pub(super) const VELOCITY_SMOOTHING: f64 = 0.6;
 /// duplicates, 26 before), the mean alone (55) and the smoothed velocity
 /// without its depth (20).
 pub(super) const HIDDEN_VELOCITY_S: f64 = 1.0;
+
+/// Time constant (s) of the root's mean position and of its mean distance
+/// from it (`in_place`). Measured at 2, 3 and 5 s (48 tuning seeds, street
+/// and kiosk): 2 s as 3 s, 5 s street duplicates 45 -> 53.
+pub(super) const IN_PLACE_S: f64 = 3.0;
 
 /// Fastest a root is predicted to move towards or away from the camera,
 /// m/s (a jog; people cross the view faster than they close on a camera).
@@ -83,6 +89,14 @@ pub(super) fn commit(cam: &Camera, t: &mut Track, q: [f64; NUM_DOFS], pose: &Pos
         let keep = (-dt / HIDDEN_VELOCITY_S).exp();
         keep * t.vel_mean + (1.0 - keep) * (root(&q) - root(&t.q)) / dt
     };
+    if t.fitted == 0 {
+        (t.home, t.roam, t.home_s) = (root(&q), 0.0, 0.0);
+    } else {
+        let keep = (-dt / IN_PLACE_S).exp();
+        t.home = keep * t.home + (1.0 - keep) * root(&q);
+        t.roam = keep * t.roam + (1.0 - keep) * root(&q).distance(t.home);
+        t.home_s += dt;
+    }
     t.q = q;
     t.fitted += 1;
     for k in 0..NUM_KEYPOINTS {

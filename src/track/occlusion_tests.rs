@@ -2,9 +2,10 @@
 //! behind another and the velocity they coast at, coming out where the
 //! hidden track's prediction did not go and the radius that allows, a
 //! person hiding someone not taken for them, a drifted track found again
-//! (and not from guesses), the velocity's decay behind someone, dancers
-//! found again rather than doubled, runners behind someone followed in
-//! depth, and people lost in view and seen again. Helpers shared with the
+//! (and not from guesses), the velocity's decay behind someone, people
+//! in place hidden at any speed, dancers found again rather than doubled,
+//! runners behind someone followed in depth, and people lost in view and
+//! seen again. Helpers shared with the
 //! other tracker tests are in `tracker_tests.rs`.
 
 use super::starts::Kind;
@@ -70,6 +71,50 @@ fn a_hidden_track_coasts_at_its_mean_velocity_across_the_line_of_sight() {
         (pred - DVec3::new(3.0, 0.01, 4.0)).length() < 1e-12,
         "{pred}"
     );
+}
+
+/// A person swaying on the spot stays in place (`in_place`) once their
+/// mean position has run IN_PLACE_MIN_S, whatever their speed of the
+/// moment; a walker does not, nor someone just found.
+#[test]
+fn a_dancer_on_the_spot_stays_in_place_a_walker_does_not() {
+    let scene = generate(Scenario::Walk, 1, 0.0);
+    let cfg = Config::from_toml(&scene.camera_toml, "scene").unwrap();
+    let cam = Camera::from_config(&cfg.camera);
+    let blank = Tracker::new(&cfg).tracks[0].clone();
+    let follow = |path: &dyn Fn(f64) -> DVec3, secs: f64| {
+        let (mut t, mut pose) = (blank.clone(), Pose::default());
+        for f in 0..(secs / REF_DT).round() as usize {
+            let mut q = t.q;
+            q[dof::TX..=dof::TZ].copy_from_slice(&path(f as f64 * REF_DT).to_array());
+            t.skel.forward(&q, &mut pose);
+            commit(&cam, &mut t, q, &pose, REF_DT);
+        }
+        t
+    };
+    // Swaying 0.4 m either side, at up to 1.9 m/s, 3 m away; followed
+    // for 3.3 s, to a moment of full speed.
+    let sway = |s: f64| DVec3::new(0.4 * (4.7 * s).sin(), 0.0, 3.0);
+    let dancer = follow(&sway, 5.0 * std::f64::consts::PI / 4.7);
+    assert!(in_place(&dancer), "roam {}", dancer.roam);
+    assert!(root(&dancer.vel).length() > HIDDEN_MAX_SPEED);
+    assert!(!in_place(&follow(&sway, 1.5)));
+    let walk = |s: f64| DVec3::new(-2.0 + 1.3 * s, 0.0, 4.0);
+    let walker = follow(&walk, 3.0);
+    assert!(!in_place(&walker), "roam {}", walker.roam);
+}
+
+/// Kiosk seed 28 (tuning part): the dancer going behind the striker, fitted
+/// from 6-11 keypoints at 1.9 m/s (0.8 true), was too fast to be hidden,
+/// died at `death_s`, went uncounted for 2.3 s and was born again with a
+/// new id (count 0.80, one switch). Dancing in place (`in_place`), they are
+/// hidden at any speed and kept.
+#[test]
+fn a_dancer_fitted_fast_behind_the_striker_is_kept_as_they_dance_in_place() {
+    let (r, stats) = kiosk(28, "");
+    assert!(stats.hidden > 10, "{stats:?}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+    assert!(r.count_accuracy >= 0.98, "{r}");
 }
 
 /// Kiosk seeds 16 and 19 (tuning part): the dancer behind the striker,

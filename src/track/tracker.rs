@@ -165,6 +165,12 @@ pub struct Track {
     vel: [f64; NUM_DOFS],
     /// The root's velocity averaged over about HIDDEN_VELOCITY_S, m/s.
     vel_mean: DVec3,
+    /// Where the root has been over about IN_PLACE_S (its mean position),
+    /// how far from it on average (m), and for how long those means have
+    /// run (s): whether the person stays in place (`in_place`).
+    home: DVec3,
+    roam: f64,
+    home_s: f64,
     /// Stream time of the detection that started the track, seconds.
     pub t_first_seen: f64,
     /// This frame's detection confidence of each COCO-17 keypoint (0: not
@@ -304,6 +310,9 @@ impl Tracker {
             q: [0.0; NUM_DOFS],
             vel: [0.0; NUM_DOFS],
             vel_mean: DVec3::ZERO,
+            home: DVec3::ZERO,
+            roam: 0.0,
+            home_s: 0.0,
             t_first_seen: 0.0,
             conf: [0.0; NUM_KEYPOINTS],
             fitted: 0,
