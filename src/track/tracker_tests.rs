@@ -592,6 +592,22 @@ fn a_track_in_the_depth_mirror_of_its_person_is_turned_by_the_face() {
     assert_eq!(feed.tracker.stats.unmirrored, 1, "{:?}", feed.tracker.stats);
 }
 
+/// A restart by the face or by swaps that is refused (its depth not
+/// believable) leaves the track as it was. It left the track as new, with
+/// no acceleration prior on its next fit: kiosk tuning seeds 107 and 189
+/// (since people in place are hidden at any speed), a dancer's track fitted
+/// from 12 keypoints to 1 km away, the dancer uncounted and born again
+/// (107: count 0.47, the dancer's root 253 % of depth; 189: 217 %).
+#[test]
+fn a_refused_restart_leaves_the_track_as_it_was() {
+    for seed in [107, 189] {
+        let (r, _) = kiosk(seed, "");
+        assert!(r.count_accuracy >= 0.98, "seed {seed}: {r}");
+        let dancer = scored(&r, "dance");
+        assert!(dancer.root_err_pct < 8.0, "seed {seed}: {r}");
+    }
+}
+
 /// Street seed 5 (tuning part): the basketball player, seen from behind,
 /// turns from facing away to a profile; the track turned the other way
 /// round (the depth mirror, the face hidden) and stayed there, 100-180
