@@ -1,6 +1,7 @@
 //! A track without its own detection: hidden behind someone nearer
 //! (`hidden`, `occluder`), given a second chance at a detection over its
-//! predicted box as its person comes out (`second_chance`), coasting at
+//! predicted box as its person comes out, or whenever the gated assignment
+//! missed it (`second_chance`), coasting at
 //! its mean velocity across the line of sight (`coast`, `hide_velocity`),
 //! and held, uncounted, once gone out of view or lost in view, in case its
 //! person comes back (`hold`); the radius within which a candidate born
@@ -12,11 +13,32 @@ use super::*;
 /// A coasting track whose projection keeps fewer sites in the image has
 /// gone out of view (`coast`).
 pub(super) const MIN_SITES_IN_VIEW: usize = 5;
-/// A confirmed track that was hidden behind a nearer person and that the
-/// gated assignment left unmatched may still take an unassigned detection
-/// over its predicted box (half of the smaller box or more) costing up to
-/// this many gates: the person coming out from behind the other.
+/// A confirmed track that the gated assignment left unmatched may still
+/// take an unassigned detection over its predicted box (half of the
+/// smaller box or more) costing up to this many gates: the person coming
+/// out from behind someone nearer, or a dancer, a bender whose pose moved
+/// faster than the prediction. Until 2026-12-25 only for a track hidden
+/// behind someone: in kiosk tuning seed 192 a track missed by the gate in
+/// the open went uncounted and its person was born again (count 0.95, 2
+/// switches, 13 duplicate person-frames). For every confirmed track listed
+/// (tuning part, count / ID switches / duplicates), with
+/// SECOND_CHANCE_SIZE_RATIO: kiosk 1-48 0.982 / 1 / 1 -> 0.982 / 0 / 0,
+/// 49-96 0.987 / 1 / 2 -> 0.986 / 1 / 2, 97-192 0.983 / 9 / 27 -> 0.984 /
+/// 3 / 8; street 1-48 0.968 / 43 / 45 -> 0.968 / 43 / 46; every other
+/// tuning scene within 0.001 (cabin with the default config identical).
 pub(super) const SECOND_CHANCE_GATES: f64 = 2.5;
+/// A listed track's second chance takes only a detection whose 2D size
+/// (`init::person_size_2d`) lies within this factor of the track's
+/// predicted torso: one drifted in depth is left to `refind`, which fits
+/// it afresh (before, `tracker_tests.rs`' drifted track, put at 9.5 m for
+/// 5.0, stayed at 9.2). Measured with the second chance before `refind`
+/// (tuning part, count / ID switches / duplicates; kiosk 1-48, 49-96,
+/// 97-192): without a bound 0.982 / 0 / 0, 0.988 / 1 / 9, 0.984 / 1 / 9;
+/// at 1.3 0.982 / 0 / 0, 0.985 / 2 / 4, 0.984 / 3 / 8; at 1.6 0.982 / 0 /
+/// 0, 0.986 / 1 / 2, 0.984 / 3 / 8 (street 1-48 0.968 / 43 / 46 at each);
+/// with `refind` first instead 0.982 / 0 / 0, 0.987 / 1 / 2, 0.984 / 7 /
+/// 28.
+pub(super) const SECOND_CHANCE_SIZE_RATIO: f64 = 1.6;
 /// A track moving faster than this (m/s) is not kept while hidden: a
 /// walker's or a runner's path behind someone is not its prediction's (they
 /// turn, stop, come out elsewhere), and a kept track would double them.
@@ -92,19 +114,24 @@ pub(super) const COME_OUT_DEPTH_SHARE: f64 = 0.2;
 pub(super) const COME_OUT_MAX_M: f64 = 1.0;
 
 impl Tracker {
-    /// Gives each hidden confirmed track the gated assignment left unmatched the
+    /// Gives each confirmed track the gated assignment left unmatched, hidden
+    /// behind someone since its last hit (`hidden`) or else listed, the
     /// unassigned detection over its predicted box that costs least, if
-    /// within SECOND_CHANCE_GATES gates; the nearest tracks choose first.
-    pub(super) fn second_chance(&mut self, nd: usize) {
+    /// within SECOND_CHANCE_GATES gates (and for a listed track within
+    /// SECOND_CHANCE_SIZE_RATIO of its predicted size); the nearest tracks
+    /// choose first.
+    pub(super) fn second_chance(&mut self, nd: usize, hidden: bool) {
         let gate = SECOND_CHANCE_GATES * self.track_cfg.gate;
         let mut waiting = std::mem::take(&mut self.waiting);
         waiting.clear();
         waiting.extend((0..self.tracks.len()).filter(|&i| {
             let t = &self.tracks[i];
-            t.active
-                && t.life.is_confirmed()
-                && t.hidden_by.is_some()
-                && self.row_match[i].is_none()
+            let which = if hidden {
+                t.hidden_by.is_some()
+            } else {
+                t.hidden_by.is_none() && !t.away
+            };
+            t.active && t.life.is_confirmed() && which && self.row_match[i].is_none()
         }));
         waiting
             .sort_unstable_by(|&a, &b| depth(&self.tracks[a]).total_cmp(&depth(&self.tracks[b])));
@@ -112,8 +139,13 @@ impl Tracker {
             let Some(pred) = predicted_box(&self.tracks[i]) else {
                 continue;
             };
+            let size = self.tracks[i].pred_size;
+            let sized = |j: usize| {
+                let r = init::person_size_2d(&self.obs[j]) / size;
+                hidden || (1.0 / SECOND_CHANCE_SIZE_RATIO..SECOND_CHANCE_SIZE_RATIO).contains(&r)
+            };
             let best = (0..nd)
-                .filter(|&j| !self.det_taken[j] && self.covers(j, pred, 0.5))
+                .filter(|&j| !self.det_taken[j] && self.covers(j, pred, 0.5) && sized(j))
                 .map(|j| (j, self.cost[i * nd + j]))
                 .filter(|&(_, c)| c <= gate)
                 .min_by(|a, b| a.1.total_cmp(&b.1));

@@ -51,6 +51,19 @@ fn a_person_hidden_behind_another_is_kept_and_keeps_their_id() {
     assert!(kept.precision > 0.99, "no duplicate: {kept}");
 }
 
+/// Kiosk seed 192 (tuning part): a track the gated assignment missed in
+/// the open had no second chance, which was for tracks hidden behind
+/// someone alone: its person went uncounted and was born again (count
+/// 0.95, 2 switches, 13 duplicate person-frames). Any listed confirmed
+/// track now has it.
+#[test]
+fn a_person_the_gate_missed_in_the_open_takes_their_second_chance() {
+    let (r, stats) = kiosk(192, "");
+    assert!(stats.second_chances > 0, "{stats:?}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+    assert!(r.count_accuracy >= 0.98, "{r}");
+}
+
 /// A hidden track coasts at its root's mean velocity (HIDDEN_VELOCITY_S),
 /// not at the last fits' smoothed one, and never along its line of sight.
 #[test]
@@ -438,13 +451,14 @@ fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
 /// neither is seed 16's; seed 65 held such a refind (with REFIND_COVER at
 /// 0.5 its dancer was not taken back: count 0.942, 2 duplicate
 /// person-frames), until the limbs' twists were held more loosely
-/// (LIMB_TWIST_PRIOR, 2026-12-24): its dancer is no longer lost. Of the
-/// tuning seeds 1-96 none now loses its dancer without the refinds from
-/// 0.4 on; seeds 49, 78 and 90 make them (90: two, none at 0.5), so the
-/// test holds seed 90 to the mechanism and to its outcome.
+/// (LIMB_TWIST_PRIOR, 2026-12-24): its dancer is no longer lost. Seed 90
+/// then held two refinds (none at 0.5), until every listed track had a
+/// second chance (2026-12-25): its dancer is taken back by it. Seed 53
+/// makes two refinds from 0.4 on and none at 0.5, so the test holds it to
+/// the mechanism and to its outcome.
 #[test]
 fn a_dancer_come_out_with_arms_out_is_found_again_not_doubled() {
-    let (r, stats) = kiosk(90, "");
+    let (r, stats) = kiosk(53, "");
     assert!(stats.refound > 0, "{stats:?}");
     assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
     assert!(r.count_accuracy >= 0.99, "{r}");
@@ -561,11 +575,12 @@ fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
 /// too far; just outside BACK_M, one switch, the count as it was. Seed
 /// 43's dancer is no longer lost since the limbs' robust acceleration
 /// prior; seed 17's was, twice, until the learned prior weighed people
-/// from 12 keypoints with their legs seen; seed 18's is: with BACK_M at 0
-/// one switch.)
+/// from 12 keypoints with their legs seen; seed 18's was, until every
+/// listed track had a second chance (2026-12-25); seed 98's is, and is
+/// not taken back with BACK_M at 0.)
 #[test]
 fn a_dancer_lost_in_view_and_seen_again_where_they_stood_keeps_their_id() {
-    let (r, stats) = kiosk(18, "");
+    let (r, stats) = kiosk(98, "");
     assert!(stats.come_back > 0, "{stats:?}");
     assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
 }

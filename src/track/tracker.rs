@@ -446,7 +446,8 @@ impl Tracker {
         for (j, taken) in self.det_taken[..nd].iter_mut().enumerate() {
             *taken = self.assigner.col_assignment()[j].is_some();
         }
-        self.second_chance(nd);
+        self.second_chance(nd, true);
+        self.second_chance(nd, false);
         self.refind(nd);
         // Before any track is updated: every depth is last frame's.
         for i in 0..nt {
