@@ -52,14 +52,14 @@ pub(super) const HIDDEN_MAX_SPEED: f64 = 1.5;
 /// 0.8 m/s, fitted at 1.9 from 6-11 keypoints, was not hidden, died at
 /// `death_s`, uncounted for 2.3 s and born again with a new id, count
 /// 0.80; street seed 39: a basketball player behind the jumper for 3.6 s,
-/// fitted at 1.7 m/s, the same, count 0.68). Chosen on the tuning part (48 street and kiosk seeds, kiosk
-/// 49-96): street count / ID switches / duplicates 0.961 / 46 / 46, kiosk
-/// 0.977 / 2 / 3, kiosk 49-96 0.978 / 4 / 1 without; at 0.4 m 0.961 / 46 /
-/// 46, 0.981 / 1 / 2, 0.987 / 3 / 2; at 0.5 0.968 / 45 / 46, 0.982 / 1 /
-/// 1, 0.987 / 1 / 2; at 0.6 0.968 / 43 / 45, 0.982 / 1 / 1, 0.987 / 1 / 2;
-/// at 0.8 0.969 / 42 / 52; at 1.0 0.970 / 44 / 75 (runners who turn on
-/// their track, hidden and predicted without their speed). Any track
-/// within 1 m of its mean position instead: runners' roots 4.44 -> 4.69 %.
+/// fitted at 1.7 m/s, the same, count 0.68). Chosen on the tuning part
+/// (48 street and kiosk seeds, kiosk 49-96): street count / ID switches /
+/// duplicates 0.961 / 46 / 46, kiosk 0.977 / 2 / 3, kiosk 49-96 0.978 / 4
+/// / 1 without; at 0.4 m 0.961 / 46 / 46, 0.981 / 1 / 2, 0.987 / 3 / 2; at
+/// 0.5 0.968 / 45 / 46, 0.982 / 1 / 1, 0.987 / 1 / 2; at 0.6 0.968 / 43 /
+/// 45, 0.982 / 1 / 1, 0.987 / 1 / 2; at 0.8 street 0.969 / 42 / 52; at 1.0
+/// 0.970 / 44 / 75. Any track within 1 m of its mean position instead (its
+/// current distance, not the mean one): runners' roots 4.44 -> 4.69 %.
 pub(super) const IN_PLACE_ROAM_M: f64 = 0.6;
 /// How long a track's mean position must have run before it may count as
 /// in place (s): a new track's mean is where it is. At 1 s street

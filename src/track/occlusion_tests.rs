@@ -3,10 +3,11 @@
 //! hidden track's prediction did not go and the radius that allows, a
 //! person hiding someone not taken for them, a drifted track found again
 //! (and not from guesses), the velocity's decay behind someone, people
-//! in place hidden at any speed, dancers found again rather than doubled,
-//! runners behind someone followed in depth, and people lost in view and
-//! seen again. Helpers shared with the
-//! other tracker tests are in `tracker_tests.rs`.
+//! in place hidden at any speed, second chances for a person the gate
+//! missed in the open, dancers found again rather than doubled, runners
+//! behind someone followed in depth, and people lost in view and seen
+//! again. Helpers shared with the other tracker tests are in
+//! `tracker_tests.rs`.
 
 use super::starts::Kind;
 use super::tests::{detected, kiosk, run, run_at, scored, Feed};
