@@ -141,8 +141,10 @@ impl Tracker {
             };
             let size = self.tracks[i].pred_size;
             let sized = |j: usize| {
-                let r = init::person_size_2d(&self.obs[j]) / size;
-                hidden || (1.0 / SECOND_CHANCE_SIZE_RATIO..SECOND_CHANCE_SIZE_RATIO).contains(&r)
+                hidden || {
+                    let r = init::person_size_2d(&self.obs[j]) / size;
+                    (1.0 / SECOND_CHANCE_SIZE_RATIO..SECOND_CHANCE_SIZE_RATIO).contains(&r)
+                }
             };
             let best = (0..nd)
                 .filter(|&j| !self.det_taken[j] && self.covers(j, pred, 0.5) && sized(j))

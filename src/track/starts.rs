@@ -141,9 +141,14 @@ impl Tracker {
     /// Starts track `i` again from detection `j`, which `refind` gave it; coasts
     /// it instead when the fresh fit's depth is not believable
     /// (REFIND_DEPTH_RATIO), from its old pose and then at rest (the
-    /// velocity that carried the drift is dropped).
+    /// velocity that carried the drift is dropped: it coasts as a new
+    /// track, whose first commit starts at rest).
     pub(super) fn take_back(&mut self, i: usize, j: usize) -> Option<Event> {
         if !self.restart(i, j) {
+            // Kept as new when refused (measured: with its fit count kept
+            // and its velocity zeroed instead, kiosk tuning seeds 1-96
+            // 0.982 / 1 / 1, 0.987 / 1 / 2 -> 0.982 / 2 / 3, 0.986 / 3 / 4).
+            self.tracks[i].fitted = 0;
             return self.coast(i, self.hidden_now[i]);
         }
         self.stats.refound += 1;
@@ -254,16 +259,22 @@ impl Tracker {
     /// fit if its depth is believable (REFIND_DEPTH_RATIO); returns whether
     /// it did. Serves a track found again, one facing about
     /// (FLIP_AFTER_SWAPS) and one in its person's depth mirror
-    /// (MIRROR_AFTER).
+    /// (MIRROR_AFTER). A refused restart keeps the track's fit count, so
+    /// its next fit has the acceleration prior: fitted as new, nothing
+    /// held its root (kiosk tuning seed 189: a dancer's refused restart,
+    /// then fitted from 12 keypoints to 1 km away).
     pub(super) fn restart(&mut self, i: usize, j: usize) -> bool {
         let (obs, score) = (self.obs[j], self.scores[j]);
-        let was = self.tracks[i].q[dof::TZ];
+        let (was, fitted) = (self.tracks[i].q[dof::TZ], self.tracks[i].fitted);
         match self.fresh_pose(i, &obs) {
             Some((q, z0)) if believable(q[dof::TZ], z0) && believable(q[dof::TZ], was) => {
                 self.settle(i, q, &obs, score);
                 true
             }
-            _ => false,
+            _ => {
+                self.tracks[i].fitted = fitted;
+                false
+            }
         }
     }
 

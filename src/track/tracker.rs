@@ -526,18 +526,12 @@ impl Tracker {
         t.swap_run = if swapped { t.swap_run + 1 } else { 0 };
         let mirror = !swapped && face_mirrored(t, &self.obs[j]);
         t.mirror_run = if mirror { t.mirror_run + 1 } else { 0 };
-        let (swaps, mirrors, fitted) = (t.swap_run, t.mirror_run, t.fitted);
+        let (swaps, mirrors) = (t.swap_run, t.mirror_run);
         if swaps >= FLIP_AFTER_SWAPS && self.restart(i, j) {
             self.stats.turned_about += 1;
         } else if mirrors >= MIRROR_AFTER && self.restart(i, j) {
             self.stats.unmirrored += 1;
         } else {
-            // A restart refused (its depth not believable) leaves the
-            // track's motion as it was: fitted from its prediction with the
-            // acceleration prior, not as a new track, whose root nothing
-            // holds (kiosk tuning seed 189: a dancer's refused restart,
-            // then fitted from 12 keypoints to 1 km away).
-            self.tracks[i].fitted = fitted;
             let mut obs = self.obs[j];
             if swapped {
                 obs = mirrored(&obs);
