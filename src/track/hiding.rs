@@ -228,6 +228,7 @@ impl Tracker {
             if gone {
                 t.vel = [0.0; NUM_DOFS];
                 t.vel_mean = DVec3::ZERO;
+                t.lost_in_view = false;
             }
             return self.hold(i);
         }
@@ -244,6 +245,7 @@ impl Tracker {
             let v = t.vel_mean;
             t.vel = [0.0; NUM_DOFS];
             t.vel[dof::TX..=dof::TZ].copy_from_slice(&v.to_array());
+            t.lost_in_view = true;
             return self.hold(i);
         }
         t.life = probe;

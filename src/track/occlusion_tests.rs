@@ -274,9 +274,16 @@ fn a_hidden_track_drifted_in_depth_is_its_person_come_out_beside_it() {
 /// Two people tracked at depth `z`, one then unmatched and predicted
 /// `off` m beside the other, `ratio` times as deep along that ray
 /// (`beside`): hidden behind a third slot (`Kind::Hidden`), or missed and
-/// not hidden (`Kind::Missed`). Whether the other is taken for them (and
-/// for nobody else, nor as another kind).
+/// not hidden (`Kind::Missed`), or held there after it was lost in view
+/// (`Kind::Held`). Whether the other is taken for them (and for nobody
+/// else, nor as another kind).
 fn taken_for(kind: Kind, z: f64, off: f64, ratio: f64) -> bool {
+    taken(kind, true, z, off, ratio)
+}
+
+/// [`taken_for`], a held track held after it was lost in view or, if not
+/// `lost_in_view`, after it went out of view.
+fn taken(kind: Kind, lost_in_view: bool, z: f64, off: f64, ratio: f64) -> bool {
     let (mut feed, live) = two_tracked(z, 0.3 * z);
     let tr = &mut feed.tracker;
     let (them, near) = (live[0], live[1]);
@@ -291,7 +298,11 @@ fn taken_for(kind: Kind, z: f64, off: f64, ratio: f64) -> bool {
             let params = tr.life;
             let _ = tr.tracks[them].life.on_miss(REF_DT, &params);
         }
-        Kind::Held => unreachable!("held tracks are not set up here"),
+        Kind::Held => {
+            unmatched(tr, them, None, at);
+            let t = &mut tr.tracks[them];
+            (t.q, t.held_at, t.away, t.lost_in_view) = (at, root(&at), true, lost_in_view);
+        }
     }
     let whose = tr.whose(near);
     assert!(whose.is_none() || whose == Some((them, kind)), "{whose:?}");
@@ -332,6 +343,34 @@ fn a_person_come_back_into_view_keeps_their_id() {
     );
     assert_eq!((stats.come_back, stats.away), (0, 0), "{stats:?}");
     assert!(r.id_switches >= 3, "{r}");
+}
+
+/// A person lost in view who outran their held track is taken back
+/// beyond BACK_M (`whose`): within OUTRUN_TORSOS of the track in the
+/// image, REFIND_DEPTH_RATIO in depth, as for a track missed. 1.2 m
+/// beside the held track at 6 m, 1.2 times as deep (2.2 m from it), is
+/// them; held gone out of view, where a stranger may enter, it is not;
+/// 2.5 m beside is nobody's. Street tuning seed 48: a runner behind a
+/// walker, too fast to count as hidden, lost with their track 3 m too deep
+/// and held, came out 4.7 m from where the hold began, a new id (one
+/// switch) until held tracks lost in view took back who outran them.
+#[test]
+fn a_runner_who_outran_their_held_track_keeps_its_id() {
+    assert!(
+        taken(Kind::Held, true, 6.0, 1.2, 1.2),
+        "lost in view: 1.2 m beside, 1.2 times as deep"
+    );
+    assert!(
+        !taken(Kind::Held, false, 6.0, 1.2, 1.2),
+        "gone out of view: 1.2 m beside, 1.2 times as deep"
+    );
+    assert!(
+        !taken(Kind::Held, true, 6.0, 2.5, 1.0),
+        "lost in view: 2.5 m beside"
+    );
+    let (r, stats) = run(Scenario::Street(Part::Tune), 48, "");
+    assert!(stats.come_back > 0, "{stats:?}");
+    assert_eq!((r.id_switches, r.duplicates), (0, 1), "{r}");
 }
 
 /// A still person hidden behind someone stays hidden while any of them is

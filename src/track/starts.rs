@@ -84,7 +84,9 @@ const REFIND_KEYPOINT_CONF: f64 = 0.2;
 /// had street 1-48 at 49 / 94 (2 torso lengths), 38 / 88 (3), 35 / 88
 /// (4); its extra switches saved were held tracks taken back from farther
 /// than BACK_M, which a stranger entering where someone left would take
-/// too (README, "Back into view"), so held tracks keep BACK_M.
+/// too (README, "Back into view"), so tracks held gone out of view keep
+/// BACK_M alone; those held lost in view (`lost_in_view`) take a person
+/// who outran them too (`whose`).
 const OUTRUN_TORSOS: f64 = 3.0;
 
 /// The tracks a confirmed candidate may be the person of (`whose`).
@@ -183,19 +185,26 @@ impl Tracker {
 
     /// The confirmed track whose person standing track `i` is, if any, and
     /// of which kind. Of the standing tracks not matched this frame: the
-    /// nearest of those missed behind someone since their last hit, lastly (this frame, if hidden now) behind
-    /// someone other than `i`, with their predicted root within
-    /// `come_out_radius` of `i`'s (a person who hides another as they pass
-    /// is not the one hidden); else the nearest in the image of those
-    /// missed but not hidden (`outran`); else the nearest of those held
-    /// (`away`: gone out of view, or lost in view) whose root, or where
-    /// their hold began, lies within BACK_M of it (a person lost in view
-    /// may have moved on, as the held track coasts, or stayed: kiosk
-    /// tuning seeds 28 and 43, a dancer lost behind the striker for 2.3 s
-    /// and seen again 1.4 m from where the hold began, while their track
-    /// had coasted 2 m on, got a new id; 48 tuning seeds: kiosk ID
-    /// switches 4 -> 2, street with exact keypoints 87 -> 86, every other
-    /// figure identical).
+    /// nearest of those missed behind someone since their last hit, lastly
+    /// (this frame, if hidden now) behind someone other than `i`, with
+    /// their predicted root within `come_out_radius` of `i`'s (a person who
+    /// hides another as they pass is not the one hidden); else the nearest
+    /// in the image of those missed but not hidden (`outran`); else the
+    /// nearest of those held (`away`: gone out of view, or lost in view)
+    /// whose root, or where their hold began, lies within BACK_M of it (a
+    /// person lost in view may have moved on, as the held track coasts, or
+    /// stayed: kiosk tuning seeds 28 and 43, a dancer lost behind the
+    /// striker for 2.3 s and seen again 1.4 m from where the hold began,
+    /// while their track had coasted 2 m on, got a new id; 48 tuning
+    /// seeds: kiosk ID switches 4 -> 2, street with exact keypoints 87 ->
+    /// 86, every other figure identical), or, for one lost in view, whose
+    /// prediction they `outran` (street tuning seed 48: a runner lost
+    /// behind a walker, too fast to count as hidden, their track 3 m too
+    /// deep, came out 4.7 m from where the hold began but within three
+    /// torso lengths of the track in the image: a new id; 2026-12-25,
+    /// tuning part, ID switches: street 1-48 43 -> 38, 49-96 45 -> 37,
+    /// exact keypoints 23 -> 19, kiosk 97-192 3 -> 2, every count,
+    /// duplicate and other scene identical).
     pub(super) fn whose(&self, i: usize) -> Option<(usize, Kind)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
@@ -231,7 +240,9 @@ impl Tracker {
                         }
                         Kind::Missed => self.outran(t, at),
                         Kind::Held => Some(root(&t.q).distance(at).min(t.held_at.distance(at)))
-                            .filter(|&d| d <= BACK_M),
+                            .filter(|&d| {
+                                d <= BACK_M || (t.lost_in_view && self.outran(t, at).is_some())
+                            }),
                     };
                     d.map(|d| (k, d))
                 })

@@ -203,6 +203,9 @@ pub struct Track {
     /// The root where the hold began (`hold`): where a track gone out of
     /// view stays, and where one lost in view was when it was unlisted.
     held_at: DVec3,
+    /// Held after it was lost in view, not gone out of view: its person may
+    /// have outrun the coasting track (`whose`).
+    lost_in_view: bool,
     /// Matches in a row to a detection with left and right swapped.
     swap_run: u32,
     /// Matches in a row whose seen nose lies on the other side of the
@@ -331,6 +334,7 @@ impl Tracker {
             hidden_by: None,
             away: false,
             held_at: DVec3::ZERO,
+            lost_in_view: false,
             swap_run: 0,
             in_clear: false,
             size_err: 0.0,
