@@ -66,9 +66,11 @@ pub(super) const IN_PLACE_ROAM_M: f64 = 0.6;
 /// duplicates 45 -> 152 (walkers and runners hidden as if in place); 3 s
 /// as 2 s but for the kiosk (duplicates 1 -> 2).
 pub(super) const IN_PLACE_MIN_S: f64 = 2.0;
-/// A hidden track whose mean speed (HIDDEN_VELOCITY_S) is below this, m/s,
-/// stays hidden while any of its predicted box lies under the nearer
-/// person's detection; half of it is needed to become hidden. A still
+/// A track whose mean speed (HIDDEN_VELOCITY_S) is below this, m/s, is
+/// hidden while any of its predicted box lies under a nearer person's
+/// detection: once hidden, or once its mean velocity has run
+/// HIDDEN_VELOCITY_S (a new track's mean is nought); anyone else needs
+/// half of it under. A still
 /// person's cover comes and goes with the box of the one before them: in
 /// the cabin with the default config (seed 4) a rear passenger's hidden
 /// track, moving 3 cm/s, was no longer hidden once the front passenger's
@@ -76,7 +78,18 @@ pub(super) const IN_PLACE_MIN_S: f64 = 2.0;
 /// `death_s`, the passenger uncounted for the last 2.7 s. Walkers are left
 /// to the half: for every hidden track alike, 24 tuning seeds, street
 /// duplicates went 129 -> 199 (a quarter covered) and 228 (any), kept past
-/// where the walkers came out. Measured at 0.1 and 0.2 m/s.
+/// where the walkers came out. Measured at 0.1 and 0.2 m/s. Until
+/// 2026-12-25 only for a track hidden already: one hit between misses (a
+/// rear passenger matched once from a few keypoints) ended that, and the
+/// next miss needed half covered (cabin seed 19, default config: the rear
+/// passenger, missed in the open under the front one's box, was lost and
+/// uncounted for 2.1 s; in-car seed 5 one born again, 15 duplicate
+/// person-frames). Tuning part, count / ID switches / duplicates: cabin
+/// default config 0.832 / 0 / 0 -> 0.839 / 0 / 0, in-car 0.9895 / 1 / 18
+/// -> 0.9895 / 0 / 3, kiosk 49-96 0.9856 / 1 / 2 -> 0.9855 / 1 / 1,
+/// approach 0.939 -> 0.940, every other scene within 0.0001 or identical.
+/// Without the least age (any track still by its mean), street 1-48
+/// duplicates 46 -> 48: a new track's mean velocity is nought.
 pub(super) const HIDDEN_STILL_SPEED: f64 = 0.2;
 /// A standing candidate confirmed with its root within `come_out_radius`
 /// of the predicted root of a standing track hidden behind someone else is
@@ -168,8 +181,8 @@ impl Tracker {
 
     /// The track confirmed track `i` is hidden behind, if it is: its
     /// predicted box lies half or more under the detection of that nearer
-    /// track matched this frame (any of it, for a still track hidden
-    /// already: HIDDEN_STILL_SPEED), and it moves slowly enough
+    /// track matched this frame (any of it, for a still track:
+    /// HIDDEN_STILL_SPEED), and it moves slowly enough
     /// (HIDDEN_MAX_SPEED) or stays in place (`in_place`) for its prediction
     /// to hold while hidden. Never with `occlusion_s = 0`.
     pub(super) fn hidden(&self, i: usize) -> Option<usize> {
@@ -181,9 +194,10 @@ impl Tracker {
         predicted_box(me)
             .filter(|_| speed < HIDDEN_MAX_SPEED || in_place(me))
             .and_then(|pred| {
-                // Once hidden, a still person stays hidden while any of
-                // them is covered (HIDDEN_STILL_SPEED).
-                let still = me.hidden_by.is_some() && me.vel_mean.length() < HIDDEN_STILL_SPEED;
+                // A still person is hidden while any of them is covered
+                // (HIDDEN_STILL_SPEED), once their mean velocity tells.
+                let still = me.vel_mean.length() < HIDDEN_STILL_SPEED
+                    && (me.hidden_by.is_some() || me.home_s >= HIDDEN_VELOCITY_S);
                 self.occluder(i, pred, if still { 0.0 } else { 0.5 })
             })
     }

@@ -386,6 +386,21 @@ fn a_still_person_hidden_stays_hidden_while_partly_covered() {
     assert!(r.count_accuracy >= 0.95 && r.id_switches == 0, "{r}");
 }
 
+/// A still person missed under a nearer person's box is hidden under any
+/// cover, not only once hidden (HIDDEN_STILL_SPEED): in the cabin with the
+/// default config (tuning seed 19) a rear passenger missed in the open
+/// under the front one's box was lost, uncounted for 2.1 s (count 0.731);
+/// with the in-car config (seed 5) one was born again (one switch, 15
+/// duplicate person-frames).
+#[test]
+fn a_still_person_missed_under_someone_is_hidden_under_any_cover() {
+    let (r, stats) = run(Scenario::Cabin(Part::Tune), 19, "");
+    assert!(stats.hidden > 0, "{stats:?}");
+    assert!(r.count_accuracy >= 0.85 && r.id_switches == 0, "{r}");
+    let (r, _) = run(Scenario::Cabin(Part::Tune), 5, &crate::sim::in_car_keys());
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+}
+
 /// A walker (walk scene, seed 1, exact keypoints) tracked for a second
 /// whose track is then put 1.9 times too far along its line of sight (the
 /// drift of a half-seen person's depth), then stepped on the next frame
@@ -466,12 +481,15 @@ fn a_drifted_track_is_not_started_again_from_guesses() {
 /// overlapped track's velocity decays (OVERLAPPED_VELOCITY_KEEP),
 /// seed 12's drift stays within the gate and needs no refind; since the
 /// trunk's robust prior neither does seed 7's (no switch, count 0.953).
-/// Seed 21 holds a refind (seed 18 did before the limbs' robust
-/// acceleration prior): without it 2 switches and 41 duplicate
-/// person-frames, with it none.
+/// Seed 67 holds two refinds, the dancer's track drifted to 6.4-6.7 m
+/// (true 4.3): without them (REFIND_MIN_KEYPOINTS out of reach) one switch
+/// and 43 duplicate person-frames, count 0.875; with them none, 0.994.
+/// Seed 21 held one until still people were hidden under any cover
+/// (HIDDEN_STILL_SPEED, 2026-12-25), seed 18 before the limbs' robust
+/// acceleration prior.
 #[test]
 fn a_dancer_behind_the_striker_is_found_again_not_doubled() {
-    for (seed, switches, refinds) in [(21, 0, true), (7, 0, false), (12, 0, false)] {
+    for (seed, switches, refinds) in [(67, 0, true), (7, 0, false), (12, 0, false)] {
         let (r, stats) = kiosk(seed, "");
         assert_eq!(r.duplicates, 0, "seed {seed}: {r}");
         assert!(r.id_switches <= switches, "seed {seed}: {r}");
