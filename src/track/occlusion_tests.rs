@@ -346,14 +346,17 @@ fn a_person_come_back_into_view_keeps_their_id() {
 }
 
 /// A person lost in view who outran their held track is taken back
-/// beyond BACK_M (`whose`): within OUTRUN_TORSOS of the track in the
-/// image, REFIND_DEPTH_RATIO in depth, as for a track missed. 1.2 m
-/// beside the held track at 6 m, 1.2 times as deep (2.2 m from it), is
-/// them; held gone out of view, where a stranger may enter, it is not;
-/// 2.5 m beside is nobody's. Street tuning seed 48: a runner behind a
-/// walker, too fast to count as hidden, lost with their track 3 m too deep
-/// and held, came out 4.7 m from where the hold began, a new id (one
-/// switch) until held tracks lost in view took back who outran them.
+/// beyond BACK_M (`whose`): within HELD_OUTRUN_TORSOS (6) of the track in
+/// the image, REFIND_DEPTH_RATIO in depth. 1.2 m beside the held track at
+/// 6 m, 1.2 times as deep (2.2 m from it), is them, and so is 2.5 m
+/// beside (five torso lengths); held gone out of view, where a stranger
+/// may enter, neither is; 4 m beside (eight) is nobody's. Street tuning
+/// seed 48: a runner behind a walker, too fast to count as hidden, lost
+/// with their track 3 m too deep and held, came out 4.7 m from where the
+/// hold began, a new id (one switch) until held tracks lost in view took
+/// back who outran them; seed 30: a runner who turned back unseen behind
+/// a walker came out beyond OUTRUN_TORSOS of the coasted track (one
+/// switch until HELD_OUTRUN_TORSOS).
 #[test]
 fn a_runner_who_outran_their_held_track_keeps_its_id() {
     assert!(
@@ -365,12 +368,22 @@ fn a_runner_who_outran_their_held_track_keeps_its_id() {
         "gone out of view: 1.2 m beside, 1.2 times as deep"
     );
     assert!(
-        !taken(Kind::Held, true, 6.0, 2.5, 1.0),
+        taken(Kind::Held, true, 6.0, 2.5, 1.0),
         "lost in view: 2.5 m beside"
     );
-    let (r, stats) = run(Scenario::Street(Part::Tune), 48, "");
-    assert!(stats.come_back > 0, "{stats:?}");
-    assert_eq!((r.id_switches, r.duplicates), (0, 1), "{r}");
+    assert!(
+        !taken(Kind::Held, false, 6.0, 2.5, 1.0),
+        "gone out of view: 2.5 m beside"
+    );
+    assert!(
+        !taken(Kind::Held, true, 6.0, 4.0, 1.0),
+        "lost in view: 4 m beside"
+    );
+    for seed in [48, 30] {
+        let (r, stats) = run(Scenario::Street(Part::Tune), seed, "");
+        assert!(stats.come_back > 0, "seed {seed}: {stats:?}");
+        assert_eq!(r.id_switches, 0, "seed {seed}: {r}");
+    }
 }
 
 /// A still person hidden behind someone stays hidden while any of them is

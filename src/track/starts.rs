@@ -89,6 +89,19 @@ const REFIND_KEYPOINT_CONF: f64 = 0.2;
 /// who outran them too (`whose`).
 const OUTRUN_TORSOS: f64 = 3.0;
 
+/// The same bar for a track held lost in view (`lost_in_view`), which has
+/// coasted on unseen for `death_s` or longer at its mean velocity: a
+/// runner who turned round behind someone comes out where it did not go
+/// (street tuning seed 30: missed behind a walker and a basketball player,
+/// the runner turned back unseen and came out 0.6 s later, beyond three
+/// torso lengths of the coasted track, and was born again). Tuning part, ID
+/// switches (street 1-48, 49-96, exact keypoints 1-24, kiosk 97-192): at
+/// OUTRUN_TORSOS (3) 38, 37, 19, 2; at 4.5 33 (street 1-48); at 6 31,
+/// 34, 18, 1; at 9 31, 33, 17, 1; every count and duplicate and every
+/// other scene identical at each. The smaller of the near-equals: a
+/// wider circle takes in more of whoever else comes into view there.
+const HELD_OUTRUN_TORSOS: f64 = 6.0;
+
 /// The tracks a confirmed candidate may be the person of (`whose`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Kind {
@@ -204,7 +217,7 @@ impl Tracker {
     /// torso lengths of the track in the image: a new id; 2026-12-25,
     /// tuning part, ID switches: street 1-48 43 -> 38, 49-96 45 -> 37,
     /// exact keypoints 23 -> 19, kiosk 97-192 3 -> 2, every count,
-    /// duplicate and other scene identical).
+    /// duplicate and other scene identical), within HELD_OUTRUN_TORSOS.
     pub(super) fn whose(&self, i: usize) -> Option<(usize, Kind)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
@@ -238,10 +251,12 @@ impl Tracker {
                             let r = come_out_radius(t);
                             (d <= r || across(t, at).is_some_and(|a| a <= r)).then_some(d)
                         }
-                        Kind::Missed => self.outran(t, at),
+                        Kind::Missed => self.outran(t, at, OUTRUN_TORSOS),
                         Kind::Held => Some(root(&t.q).distance(at).min(t.held_at.distance(at)))
                             .filter(|&d| {
-                                d <= BACK_M || (t.lost_in_view && self.outran(t, at).is_some())
+                                d <= BACK_M
+                                    || (t.lost_in_view
+                                        && self.outran(t, at, HELD_OUTRUN_TORSOS).is_some())
                             }),
                     };
                     d.map(|d| (k, d))
@@ -260,10 +275,10 @@ impl Tracker {
     /// but not hidden who outran its prediction (a runner faster than
     /// HIDDEN_MAX_SPEED behind someone, whose track coasts and lags) and
     /// was born again beside it.
-    fn outran(&self, t: &Track, at: DVec3) -> Option<f64> {
+    fn outran(&self, t: &Track, at: DVec3, torsos: f64) -> Option<f64> {
         let pred = root(&t.q_pred);
         let px = self.cam.project(at).distance(self.cam.project(pred)) / t.pred_size;
-        (believable(at.z, pred.z) && px <= OUTRUN_TORSOS).then_some(px)
+        (believable(at.z, pred.z) && px <= torsos).then_some(px)
     }
 
     /// Fits track `i` afresh to detection `j` (`fresh_pose`) and stores the
