@@ -211,13 +211,14 @@ impl Tracker {
     /// while their track had coasted 2 m on, got a new id; 48 tuning
     /// seeds: kiosk ID switches 4 -> 2, street with exact keypoints 87 ->
     /// 86, every other figure identical), or, for one lost in view, whose
-    /// prediction they `outran` (street tuning seed 48: a runner lost
-    /// behind a walker, too fast to count as hidden, their track 3 m too
-    /// deep, came out 4.7 m from where the hold began but within three
-    /// torso lengths of the track in the image: a new id; 2026-12-25,
-    /// tuning part, ID switches: street 1-48 43 -> 38, 49-96 45 -> 37,
-    /// exact keypoints 23 -> 19, kiosk 97-192 3 -> 2, every count,
-    /// duplicate and other scene identical), within HELD_OUTRUN_TORSOS.
+    /// prediction they `outran` by up to HELD_OUTRUN_TORSOS (street tuning
+    /// seed 48: a runner lost behind a walker, too fast to count as
+    /// hidden, their track 3 m too deep, came out 4.7 m from where the hold
+    /// began but within three torso lengths of the track in the image: a
+    /// new id; 2026-12-25, tuning part, ID switches at three torso
+    /// lengths: street 1-48 43 -> 38, 49-96 45 -> 37, exact keypoints 23 ->
+    /// 19, kiosk 97-192 3 -> 2, every count, duplicate and other scene
+    /// identical).
     pub(super) fn whose(&self, i: usize) -> Option<(usize, Kind)> {
         let me = &self.tracks[i];
         if me.posture != Posture::Standing {
@@ -270,11 +271,12 @@ impl Tracker {
     }
 
     /// How far, in its predicted 2D torso lengths, track `t` is predicted
-    /// from a new track's root at `at`, if within OUTRUN_TORSOS at a
-    /// depth within REFIND_DEPTH_RATIO of it: the person of a track missed
-    /// but not hidden who outran its prediction (a runner faster than
-    /// HIDDEN_MAX_SPEED behind someone, whose track coasts and lags) and
-    /// was born again beside it.
+    /// from a new track's root at `at`, if within `torsos` (OUTRUN_TORSOS
+    /// for a track missed, HELD_OUTRUN_TORSOS for one held lost in view) at
+    /// a depth within REFIND_DEPTH_RATIO of it: the person of a track
+    /// missed but not hidden who outran its prediction (a runner faster
+    /// than HIDDEN_MAX_SPEED behind someone, whose track coasts and lags)
+    /// and was born again beside it.
     fn outran(&self, t: &Track, at: DVec3, torsos: f64) -> Option<f64> {
         let pred = root(&t.q_pred);
         let px = self.cam.project(at).distance(self.cam.project(pred)) / t.pred_size;
