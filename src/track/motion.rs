@@ -54,6 +54,24 @@ pub(super) const MAX_RADIAL_SPEED: f64 = 3.0;
 /// tuned again).
 pub(super) const OVERLAPPED_VELOCITY_KEEP: f64 = 0.95;
 
+/// The gates measured in predicted 2D torso lengths (the association
+/// cost, `outran`) take at least this share of the torso's length at its
+/// depth (`gate_size`): a fit folded along the line of sight projects a
+/// torso too short for them. Kiosk tuning seed 105: the dancer's track,
+/// fitted 0.5 m too high and leaning back along the line of sight,
+/// predicted a 10-14 px torso (true about 40); their own detection cost
+/// 1.10 gates and went unmatched, and a candidate born beside the track,
+/// five such torso lengths from it, took a new id (one switch, 5
+/// duplicate person-frames). Tuning part (count / ID switches /
+/// duplicates): kiosk 97-192 0.9841 / 1 / 8 -> 0.9844 / 0 / 3 at 0.6 and
+/// at 0.8; at 1.0 kiosk 49-96 0.9855 -> 0.9847; every other tuning scene
+/// identical at each (kiosk MPJPE within 0.5 mm). The fit's kernel and the
+/// second chance's size bar keep the projected torso (`pred_size`), which
+/// a bent person's detection shares: with the larger size wherever
+/// `pred_size` serves, the kernel included, benders 138.2 -> 142.4 mm
+/// (kiosk 97-192).
+pub(super) const GATE_UPRIGHT_SHARE: f64 = 0.6;
+
 /// The frame interval the motion priors were tuned at (30 fps). Velocities
 /// are per second, and the smoothing and the acceleration weight are scaled
 /// from this interval to the actual one, so dropped frames or another frame
@@ -149,4 +167,11 @@ pub(super) fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
     let torso = mid(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
         .distance(mid(coco::LEFT_HIP, coco::RIGHT_HIP));
     t.pred_size = torso.max(5.0);
+    let mid3 = |a: usize, b: usize| (t.skel.site(pose, a) + t.skel.site(pose, b)) * 0.5;
+    let (neck, pelvis) = (
+        mid3(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER),
+        mid3(coco::LEFT_HIP, coco::RIGHT_HIP),
+    );
+    let upright = neck.distance(pelvis) * cam.fx / (0.5 * (neck.z + pelvis.z)).max(0.05);
+    t.gate_size = torso.max(GATE_UPRIGHT_SHARE * upright).max(5.0);
 }

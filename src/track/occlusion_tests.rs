@@ -386,6 +386,18 @@ fn a_runner_who_outran_their_held_track_keeps_its_id() {
     }
 }
 
+/// A track folded along the line of sight is gated at its torso's length
+/// at its depth (GATE_UPRIGHT_SHARE): kiosk tuning seed 105's dancer,
+/// fitted leaning back 0.5 m too high, predicted a 10-14 px torso (true
+/// about 40), their own detection missed the gate and a second track was
+/// born beside them (one switch, 5 duplicate person-frames, count 0.978).
+#[test]
+fn a_folded_track_is_gated_at_its_torsos_length() {
+    let (r, _) = kiosk(105, "");
+    assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
+    assert!(r.count_accuracy >= 0.99, "{r}");
+}
+
 /// A still person hidden behind someone stays hidden while any of them is
 /// covered (HIDDEN_STILL_SPEED): in the cabin with the default config
 /// (tuning seed 4) the rear passenger's hidden track was lost once the
@@ -647,11 +659,13 @@ fn a_person_lost_in_view_and_seen_again_keeps_their_id() {
 /// 43's dancer is no longer lost since the limbs' robust acceleration
 /// prior; seed 17's was, twice, until the learned prior weighed people
 /// from 12 keypoints with their legs seen; seed 18's was, until every
-/// listed track had a second chance (2026-12-25); seed 98's is, and is
-/// not taken back with BACK_M at 0.)
+/// listed track had a second chance (2026-12-25); seed 98's was, until a
+/// folded track was gated at its torso's length (GATE_UPRIGHT_SHARE,
+/// 2026-12-25); seed 49's is, and with BACK_M and HELD_OUTRUN_TORSOS at 0
+/// is not taken back: one switch.)
 #[test]
 fn a_dancer_lost_in_view_and_seen_again_where_they_stood_keeps_their_id() {
-    let (r, stats) = kiosk(98, "");
+    let (r, stats) = kiosk(49, "");
     assert!(stats.come_back > 0, "{stats:?}");
     assert_eq!((r.id_switches, r.duplicates), (0, 0), "{r}");
 }

@@ -279,7 +279,7 @@ impl Tracker {
     /// and was born again beside it.
     fn outran(&self, t: &Track, at: DVec3, torsos: f64) -> Option<f64> {
         let pred = root(&t.q_pred);
-        let px = self.cam.project(at).distance(self.cam.project(pred)) / t.pred_size;
+        let px = self.cam.project(at).distance(self.cam.project(pred)) / t.gate_size;
         (believable(at.z, pred.z) && px <= torsos).then_some(px)
     }
 

@@ -188,6 +188,9 @@ pub struct Track {
     pred_uv: [DVec2; NUM_KEYPOINTS],
     pred_ok: [bool; NUM_KEYPOINTS],
     pred_size: f64,
+    /// `pred_size`, or GATE_UPRIGHT_SHARE of the torso's length at its
+    /// depth if larger: the unit of the gates in torso lengths.
+    gate_size: f64,
     q_pred: [f64; NUM_DOFS],
     active: bool,
     /// Body centre and most points inside the image (see `init::in_view`).
@@ -327,6 +330,7 @@ impl Tracker {
             pred_uv: [DVec2::ZERO; NUM_KEYPOINTS],
             pred_ok: [false; NUM_KEYPOINTS],
             pred_size: 1.0,
+            gate_size: 1.0,
             q_pred: [0.0; NUM_DOFS],
             active: false,
             in_view: false,
@@ -765,7 +769,7 @@ fn prior_weighs(obs: &Observation, seen: usize) -> bool {
 
 /// Paper eq. 4, normalised: the confidence-weighted mean distance between the
 /// track's predicted keypoints and the detection's, over the track's 2D torso
-/// length; also for the left/right mirrored detection. Returns the smaller
+/// length (`gate_size`); also for the left/right mirrored detection. Returns the smaller
 /// cost and whether it was the mirrored one.
 fn association_cost(t: &Track, obs: &Observation) -> (f64, bool) {
     let cost = |mirror: bool| {
@@ -783,7 +787,7 @@ fn association_cost(t: &Track, obs: &Observation) -> (f64, bool) {
         if n < MIN_SHARED {
             f64::INFINITY
         } else {
-            sum / wsum / t.pred_size
+            sum / wsum / t.gate_size
         }
     };
     let (plain, mirrored) = (cost(false), cost(true));
