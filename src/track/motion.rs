@@ -154,8 +154,10 @@ pub(super) fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
         t.q_pred[d] = t.q[d] + t.vel[d] * dt;
     }
     t.skel.forward(&t.q_pred, pose);
-    for k in 0..NUM_KEYPOINTS {
+    let mut sites = [DVec3::ZERO; NUM_KEYPOINTS];
+    for (k, site) in sites.iter_mut().enumerate() {
         let p = t.skel.site(pose, k);
+        *site = p;
         t.pred_ok[k] = p.z > 0.05;
         t.pred_uv[k] = if t.pred_ok[k] {
             cam.project(p)
@@ -167,7 +169,7 @@ pub(super) fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
     let torso = mid(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
         .distance(mid(coco::LEFT_HIP, coco::RIGHT_HIP));
     t.pred_size = torso.max(5.0);
-    let mid3 = |a: usize, b: usize| (t.skel.site(pose, a) + t.skel.site(pose, b)) * 0.5;
+    let mid3 = |a: usize, b: usize| (sites[a] + sites[b]) * 0.5;
     let (neck, pelvis) = (
         mid3(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER),
         mid3(coco::LEFT_HIP, coco::RIGHT_HIP),

@@ -359,26 +359,33 @@ fn a_person_come_back_into_view_keeps_their_id() {
 /// switch until HELD_OUTRUN_TORSOS).
 #[test]
 fn a_runner_who_outran_their_held_track_keeps_its_id() {
-    assert!(
-        taken(Kind::Held, true, 6.0, 1.2, 1.2),
-        "lost in view: 1.2 m beside, 1.2 times as deep"
-    );
-    assert!(
-        !taken(Kind::Held, false, 6.0, 1.2, 1.2),
-        "gone out of view: 1.2 m beside, 1.2 times as deep"
-    );
-    assert!(
-        taken(Kind::Held, true, 6.0, 2.5, 1.0),
-        "lost in view: 2.5 m beside"
-    );
-    assert!(
-        !taken(Kind::Held, false, 6.0, 2.5, 1.0),
-        "gone out of view: 2.5 m beside"
-    );
-    assert!(
-        !taken(Kind::Held, true, 6.0, 4.0, 1.0),
-        "lost in view: 4 m beside"
-    );
+    // (lost in view, metres beside, times as deep, taken, what)
+    let cases = [
+        (
+            true,
+            1.2,
+            1.2,
+            true,
+            "lost in view: 1.2 m beside, 1.2 times as deep",
+        ),
+        (
+            false,
+            1.2,
+            1.2,
+            false,
+            "gone out of view: 1.2 m beside, 1.2 times as deep",
+        ),
+        (true, 2.5, 1.0, true, "lost in view: 2.5 m beside"),
+        (false, 2.5, 1.0, false, "gone out of view: 2.5 m beside"),
+        (true, 4.0, 1.0, false, "lost in view: 4 m beside"),
+    ];
+    for (lost_in_view, beside, deeper, expected, what) in cases {
+        assert_eq!(
+            taken(Kind::Held, lost_in_view, 6.0, beside, deeper),
+            expected,
+            "{what}"
+        );
+    }
     for seed in [48, 30] {
         let (r, stats) = run(Scenario::Street(Part::Tune), seed, "");
         assert!(stats.come_back > 0, "seed {seed}: {stats:?}");
