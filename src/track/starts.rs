@@ -403,6 +403,7 @@ impl Tracker {
         t.fitted = 0;
         t.hidden_by = None;
         t.away = false;
+        t.hips_low = false;
         t.feet.reset();
         let torso = init::person_size_2d(obs);
         let size = torso * obs.raw_scale();

@@ -34,6 +34,8 @@ use glam::{DMat2, DVec2, DVec3};
 
 #[path = "hiding.rs"]
 mod hiding;
+#[path = "lowered.rs"]
+mod lowered;
 #[path = "motion.rs"]
 mod motion;
 #[path = "starts.rs"]
@@ -216,6 +218,9 @@ pub struct Track {
     mirror_run: u32,
     /// The posture its fit holds it to (`fit.posture`).
     posture: Posture,
+    /// Its legs unseen and its fitted hips low: the prior holds the legs
+    /// seated (`lowered`).
+    hips_low: bool,
     /// Matched last frame and not partly behind anyone nearer: its radial
     /// velocity follows its facing (`heading`).
     in_clear: bool,
@@ -253,6 +258,9 @@ pub struct TrackerStats {
     /// view.
     pub away: u64,
     pub swaps_fixed: u64,
+    /// Track-frames fitted with the legs held seated by their low hips
+    /// (`lowered`), the image showing no seat.
+    pub lowered: u64,
     /// Tracks started again facing about (FLIP_AFTER_SWAPS).
     pub turned_about: u64,
     /// Tracks started again out of their depth mirror (MIRROR_AFTER).
@@ -344,6 +352,7 @@ impl Tracker {
             size_err: 0.0,
             mirror_run: 0,
             posture: Posture::Standing,
+            hips_low: false,
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -554,11 +563,13 @@ impl Tracker {
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
         let t = &mut self.tracks[i];
         t.posture = self.posture.posture(obs, t.posture);
+        let prior_posture = lowered::prior_posture(self.posture, self.cam.floor.as_ref(), t, obs);
+        self.stats.lowered += u64::from(prior_posture != t.posture);
         let mut w = weights(
             &self.fit_cfg,
             t.pred_size * obs.raw_scale(),
             self.dt,
-            t.posture,
+            prior_posture,
         );
         let seen = init::seen(obs);
         if prior_weighs(obs, seen) {

@@ -1,0 +1,139 @@
+//! Legs the image does not show: whether the pose prior holds a track's
+//! legs seated though the detection gives no verdict (`Posture::shown_by`
+//! needs both hips and both knees). A person whose knees or hips are
+//! unseen (behind someone nearer, a desk, a counter) and whose last fit
+//! held the hips low above the floor is crouching or sitting; the prior
+//! holds their legs seated until the fitted hips rise again.
+//!
+//! Design: seen from the front, a knee bending moves the ankle and the
+//! knee along the line of sight, so the image's terms change with the
+//! square of the bend and the fit from straight legs has no gradient
+//! towards it. With the legs unseen nothing else tells: the moves'
+//! squatter behind the sitter (head and shoulders seen, hips and knees
+//! mostly hidden) was fitted straight-legged through the floor, the
+//! model 0.4-0.7 m too deep, for the whole of each squat (legs 0.5-0.6 m
+//! off). The fitted hips' height above the floor is the cue the fit does
+//! give: the shoulders go down and the straight model's hips with them.
+//! Only the prior's posture changes: the track's own `posture` (which
+//! the sizing, the height's samples and the image's verdict read) is
+//! left as it is, and a hidden dancer in a plié fitted too deep keeps
+//! being tracked (held seated, tracks of such people were lost: kiosk
+//! tuning seed 65 still loses one for 19 frames).
+
+use super::*;
+use crate::camera::Floor;
+
+/// Fitted hips under this share of the skeleton's hip height above the
+/// floor are a crouch or a seat. Chosen on the tuning part (kiosk 1-96,
+/// moves 1-24, street 1-48; before -> 0.6 / 0.7 / 0.75 / 0.8): crouch
+/// MPJPE 210.1 -> 178.8 / 176.2 / 175.1 / 172.8 mm, benders 131.6 ->
+/// 131.2 / 130.1 / 127.4 / 124.7, dancers 183.1 -> 183.1 / 183.2 / 185.1
+/// / 185.9 (hidden dancers fitted too deep were held seated).
+const LOW_HIPS: f64 = 0.7;
+/// Fitted hips above this share of the hip height stand again.
+const RISEN_HIPS: f64 = 0.85;
+
+/// The last fit's hip height above `floor` over `t`'s standing hip height.
+fn hips_share(floor: &Floor, t: &Track) -> f64 {
+    let hip = 0.5
+        * (floor.height_of(t.sites[coco::LEFT_HIP]) + floor.height_of(t.sites[coco::RIGHT_HIP]));
+    hip / t.skel.dims.hip_height
+}
+
+/// The posture the pose prior holds `t`'s legs to, seen as `obs` under
+/// `mode`: seated while `t.hips_low` (set when a standing track's last fit
+/// held the hips under LOW_HIPS with no verdict from the image, cleared
+/// above RISEN_HIPS or by the image's verdict), else `t.posture`.
+pub(super) fn prior_posture(
+    mode: PostureMode,
+    floor: Option<&Floor>,
+    t: &mut Track,
+    obs: &Observation,
+) -> Posture {
+    if Posture::shown_by(obs).is_some() {
+        t.hips_low = false;
+    } else if let (PostureMode::Auto, Some(floor)) = (mode, floor) {
+        let share = hips_share(floor, t);
+        if share < LOW_HIPS && t.posture == Posture::Standing {
+            t.hips_low = true;
+        } else if share > RISEN_HIPS {
+            t.hips_low = false;
+        }
+    }
+    if t.hips_low {
+        Posture::Seated
+    } else {
+        t.posture
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::{run, scored};
+    use super::*;
+    use crate::body::skeleton::dof;
+    use crate::sim::{Part, Scenario};
+
+    /// `t`'s last fit with both hips at `share` of its hip height above
+    /// `floor`, below the camera's horizon.
+    fn hips_at(t: &mut Track, floor: &Floor, share: f64) {
+        let h = share * t.skel.dims.hip_height;
+        for (k, x) in [(coco::LEFT_HIP, -0.02), (coco::RIGHT_HIP, 0.02)] {
+            let ray = DVec3::new(x, 0.2, 1.0);
+            t.sites[k] = floor.intersect(ray, h).expect("below the horizon");
+        }
+    }
+
+    #[test]
+    fn unseen_legs_under_low_hips_are_held_seated_until_the_hips_rise() {
+        let camera =
+            "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
+        let tracker = Tracker::new(&Config::from_toml(camera, "camera").unwrap());
+        let mut t = tracker.tracks[0].clone();
+        let floor = Floor::from_mounting(1.6, 10.0, 0.0);
+        let legless = Observation::default();
+        let cam = Camera::pinhole(640, 480, 600.0, 600.0, 320.0, 240.0);
+        let mut q = Posture::Standing.pose();
+        q[dof::TZ] = 4.0;
+        let whole = Observation::perfect(&t.skel, &cam, &q, 0.8);
+        assert_eq!(Posture::shown_by(&whole), Some(Posture::Standing));
+        let auto = PostureMode::Auto;
+        let mut prior = |share: f64, mode, floor: Option<&Floor>, obs: &Observation| {
+            hips_at(&mut t, &Floor::from_mounting(1.6, 10.0, 0.0), share);
+            (prior_posture(mode, floor, &mut t, obs), t.posture)
+        };
+        let (stand, seat) = (Posture::Standing, Posture::Seated);
+        // Standing hips; low ones held seated (the track's own posture
+        // kept), and on while between the two bars.
+        assert_eq!(prior(1.0, auto, Some(&floor), &legless), (stand, stand));
+        assert_eq!(prior(0.6, auto, Some(&floor), &legless), (seat, stand));
+        assert_eq!(prior(0.8, auto, Some(&floor), &legless), (seat, stand));
+        // Risen: standing again, and 0.8 is not low.
+        assert_eq!(prior(0.9, auto, Some(&floor), &legless).0, stand);
+        assert_eq!(prior(0.8, auto, Some(&floor), &legless).0, stand);
+        // The image's verdict (legs seen standing) clears it.
+        assert_eq!(prior(0.6, auto, Some(&floor), &legless).0, seat);
+        assert_eq!(prior(0.6, auto, Some(&floor), &whole).0, stand);
+        assert_eq!(prior(0.6, auto, Some(&floor), &legless).0, seat);
+        // A fixed posture, or no floor: never.
+        let fixed = PostureMode::Always(stand);
+        assert_eq!(prior(1.0, auto, Some(&floor), &legless).0, stand);
+        assert_eq!(prior(0.6, fixed, Some(&floor), &legless).0, stand);
+        assert_eq!(prior(0.6, auto, None, &legless).0, stand);
+    }
+
+    /// Moves seeds 4 and 12 (tuning part): the squatter behind the sitter,
+    /// hips and knees mostly hidden, was fitted straight-legged through
+    /// the floor for each squat (crouch MPJPE 220.1 and 233.2 mm); with
+    /// the legs held seated by their low hips 166.6 and 169.4.
+    #[test]
+    fn a_squatter_whose_legs_are_hidden_is_fitted_crouching() {
+        for seed in [4, 12] {
+            let (r, stats) = run(Scenario::Moves(Part::Tune), seed, "");
+            assert!(stats.lowered > 0, "seed {seed}: {stats:?}");
+            let squat = scored(&r, "crouch");
+            assert!(squat.mpjpe_mm < 190.0, "seed {seed}: {r}");
+            assert_eq!((r.id_switches, r.duplicates), (0, 0), "seed {seed}: {r}");
+        }
+    }
+}
