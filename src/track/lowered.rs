@@ -32,6 +32,14 @@ use crate::camera::Floor;
 const LOW_HIPS: f64 = 0.7;
 /// Fitted hips above this share of the hip height stand again.
 const RISEN_HIPS: f64 = 0.85;
+/// Fits a track has had before its hips can lower its legs: a new
+/// track's first fits may stand anywhere in depth (moves tuning seed 6,
+/// exact keypoints: the squatter born 7.5-8.8 m deep, true 5.9, had the
+/// hips under the floor, was held seated and lost for 90 frames). Measured
+/// at 0, 3, 5, 10, 15, 20 and 30: at 5 and 15 every count of the moves'
+/// tuning seeds 1-24 as before with exact keypoints; crouch MPJPE (noisy)
+/// 176.2 at 0, 178.5 at 5, 180.8 at 15.
+const SETTLED_FITS: u32 = 5;
 
 /// The last fit's hip height above `floor` over `t`'s standing hip height.
 fn hips_share(floor: &Floor, t: &Track) -> f64 {
@@ -41,9 +49,10 @@ fn hips_share(floor: &Floor, t: &Track) -> f64 {
 }
 
 /// The posture the pose prior holds `t`'s legs to, seen as `obs` under
-/// `mode`: seated while `t.hips_low` (set when a standing track's last fit
-/// held the hips under LOW_HIPS with no verdict from the image, cleared
-/// above RISEN_HIPS or by the image's verdict), else `t.posture`.
+/// `mode`: seated while `t.hips_low` (set when a standing track's last fit,
+/// after SETTLED_FITS, held the hips under LOW_HIPS with no verdict from
+/// the image, cleared above RISEN_HIPS or by the image's verdict), else
+/// `t.posture`.
 pub(super) fn prior_posture(
     mode: PostureMode,
     floor: Option<&Floor>,
@@ -54,7 +63,7 @@ pub(super) fn prior_posture(
         t.hips_low = false;
     } else if let (PostureMode::Auto, Some(floor)) = (mode, floor) {
         let share = hips_share(floor, t);
-        if share < LOW_HIPS && t.posture == Posture::Standing {
+        if share < LOW_HIPS && t.posture == Posture::Standing && t.fitted >= SETTLED_FITS {
             t.hips_low = true;
         } else if share > RISEN_HIPS {
             t.hips_low = false;
@@ -98,6 +107,11 @@ mod tests {
         let whole = Observation::perfect(&t.skel, &cam, &q, 0.8);
         assert_eq!(Posture::shown_by(&whole), Some(Posture::Standing));
         let auto = PostureMode::Auto;
+        // A new track's low hips say nothing yet.
+        hips_at(&mut t, &floor, 0.6);
+        let fresh = prior_posture(auto, Some(&floor), &mut t, &legless);
+        assert_eq!(fresh, Posture::Standing);
+        t.fitted = SETTLED_FITS;
         let mut prior = |share: f64, mode, floor: Option<&Floor>, obs: &Observation| {
             hips_at(&mut t, &Floor::from_mounting(1.6, 10.0, 0.0), share);
             (prior_posture(mode, floor, &mut t, obs), t.posture)
