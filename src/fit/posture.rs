@@ -1,7 +1,8 @@
 //! The neutral postures the pose prior pulls towards: a person standing
-//! (the street, a kiosk) or seated (a car, a desk), and which one a person
-//! is held to (`fit.posture`: one for everyone, or each person's own from
-//! their legs in the image). The prior weighs every DOF towards its
+//! (the street, a kiosk), seated (a car, a desk) or crouched behind
+//! something (`track::lowered`), and which one a person is held to
+//! (`fit.posture`: one for everyone, or each person's own from their legs
+//! in the image). The prior weighs every DOF towards its
 //! posture's angle (`energy`), a new track's limbs are fitted again from
 //! it (`track::starts`), and a new track's first fit starts from it
 //! (`track::init`).
@@ -45,6 +46,13 @@ const SEATED_ELBOW: f64 = -0.96;
 const SEATED_HIP: f64 = -1.36;
 /// Seated: knees flexed 62 degrees (118 between the thigh and shank).
 const SEATED_KNEE: f64 = 1.08;
+/// Crouched: the trunk 0.6 rad (34 degrees) forward, split between the
+/// pelvis's pitch and the spine's flexion about as `track_a_lean`'s leans
+/// are (0.6 : 0.4); a squat's trunk leans 30-45 degrees forward. Measured on the tuning part at
+/// 0.35, 0.6 and 0.85 rad (moves 1-24, the squatter 178.5 -> 154.1 /
+/// 145.9 / 150.2 mm).
+const CROUCHED_PITCH: f64 = 0.35;
+const CROUCHED_SPINE: f64 = 0.25;
 
 /// Which posture the pose prior holds a person to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -56,6 +64,9 @@ pub enum Posture {
     /// the trunk as standing (a seat back's recline of 10-25 degrees is
     /// not the prior's to guess).
     Seated,
+    /// Low behind something, legs unseen (`track::lowered`): the seated
+    /// legs and arms, the trunk leaning forward as in a squat.
+    Crouched,
 }
 
 /// `fit.posture`: one posture for everyone, or each person's own from
@@ -136,8 +147,10 @@ impl Posture {
 
     /// The neutral angle of DOF `d` (the root's translation and turn: 0).
     pub fn neutral(self, d: usize) -> f64 {
-        let seated = self == Posture::Seated;
+        let seated = self != Posture::Standing;
         match d {
+            dof::PITCH if self == Posture::Crouched => CROUCHED_PITCH,
+            dof::SPINE if self == Posture::Crouched => CROUCHED_SPINE,
             dof::L_ELBOW | dof::R_ELBOW if seated => SEATED_ELBOW,
             dof::L_ELBOW | dof::R_ELBOW => -0.5,
             dof::L_SHOULDER | dof::R_SHOULDER if seated => SEATED_SHOULDER,
@@ -305,8 +318,8 @@ mod tests {
     }
 
     #[test]
-    fn both_postures_lie_within_the_joint_limits() {
-        for p in [Posture::Standing, Posture::Seated] {
+    fn every_posture_lies_within_the_joint_limits() {
+        for p in [Posture::Standing, Posture::Seated, Posture::Crouched] {
             for (d, (lo, hi)) in LIMITS.iter().enumerate() {
                 let v = p.neutral(d);
                 assert!(

@@ -1,9 +1,10 @@
-//! Legs the image does not show: whether the pose prior holds a track's
-//! legs seated though the detection gives no verdict (`Posture::shown_by`
+//! Legs the image does not show: whether the pose prior holds a track
+//! crouched though the detection gives no verdict (`Posture::shown_by`
 //! needs both hips and both knees). A person whose knees or hips are
 //! unseen (behind someone nearer, a desk, a counter) and whose last fit
 //! held the hips low above the floor is crouching or sitting; the prior
-//! holds their legs seated until the fitted hips rise again.
+//! holds them crouched (`Posture::Crouched`: seated legs, the trunk
+//! forward) until the fitted hips rise again.
 //!
 //! Design: seen from the front, a knee bending moves the ankle and the
 //! knee along the line of sight, so the image's terms change with the
@@ -17,8 +18,12 @@
 //! Only the prior's posture changes: the track's own `posture` (which
 //! the sizing, the height's samples and the image's verdict read) is
 //! left as it is, and a hidden dancer in a plié fitted too deep keeps
-//! being tracked (held seated, tracks of such people were lost: kiosk
-//! tuning seed 65 still loses one for 19 frames).
+//! being tracked (held seated as a whole, kiosk tuning seed 65 took an ID
+//! switch). The seated neutral's upright trunk is wrong for a squat (the
+//! squatter's head 0.4-0.6 m off in the frames held seated) and with it
+//! kiosk seed 65's dancer was lost for 19 frames; with the trunk forward
+//! (`Posture::Crouched`) the dancer is kept (count 0.942 -> 0.994) and
+//! the squatter's MPJPE falls 33 mm more (moves 1-24: 178.5 -> 145.9).
 
 use super::*;
 use crate::camera::Floor;
@@ -28,14 +33,15 @@ use crate::camera::Floor;
 /// moves 1-24, street 1-48; before -> 0.6 / 0.7 / 0.75 / 0.8): crouch
 /// MPJPE 210.1 -> 178.8 / 176.2 / 175.1 / 172.8 mm, benders 131.6 ->
 /// 131.2 / 130.1 / 127.4 / 124.7, dancers 183.1 -> 183.1 / 183.2 / 185.1
-/// / 185.9 (hidden dancers fitted too deep were held seated).
+/// / 185.9 (hidden dancers fitted too deep were held low; measured with
+/// the seated neutral, before `Posture::Crouched`).
 const LOW_HIPS: f64 = 0.7;
 /// Fitted hips above this share of the hip height stand again.
 const RISEN_HIPS: f64 = 0.85;
 /// Fits a track has had before its hips can lower its legs: a new
 /// track's first fits may stand anywhere in depth (moves tuning seed 6,
 /// exact keypoints: the squatter born 7.5-8.8 m deep, true 5.9, had the
-/// hips under the floor, was held seated and lost for 90 frames). Measured
+/// hips under the floor, was held low and lost for 90 frames). Measured
 /// at 0, 3, 5, 10, 15, 20 and 30: at 5 and 15 every count of the moves'
 /// tuning seeds 1-24 as before with exact keypoints; crouch MPJPE (noisy)
 /// 176.2 at 0, 178.5 at 5, 180.8 at 15.
@@ -49,7 +55,7 @@ fn hips_share(floor: &Floor, t: &Track) -> f64 {
 }
 
 /// The posture the pose prior holds `t`'s legs to, seen as `obs` under
-/// `mode`: seated while `t.hips_low` (set when a standing track's last fit,
+/// `mode`: crouched while `t.hips_low` (set when a standing track's last fit,
 /// after SETTLED_FITS, held the hips under LOW_HIPS with no verdict from
 /// the image, cleared above RISEN_HIPS or by the image's verdict), else
 /// `t.posture`.
@@ -70,7 +76,7 @@ pub(super) fn prior_posture(
         }
     }
     if t.hips_low {
-        Posture::Seated
+        Posture::Crouched
     } else {
         t.posture
     }
@@ -94,7 +100,7 @@ mod tests {
     }
 
     #[test]
-    fn unseen_legs_under_low_hips_are_held_seated_until_the_hips_rise() {
+    fn unseen_legs_under_low_hips_are_held_crouched_until_the_hips_rise() {
         let camera =
             "[camera]\nwidth = 640\nheight = 480\nfx = 600.0\nfy = 600.0\ncx = 320.0\ncy = 240.0\n";
         let tracker = Tracker::new(&Config::from_toml(camera, "camera").unwrap());
@@ -116,8 +122,8 @@ mod tests {
             hips_at(&mut t, &Floor::from_mounting(1.6, 10.0, 0.0), share);
             (prior_posture(mode, floor, &mut t, obs), t.posture)
         };
-        let (stand, seat) = (Posture::Standing, Posture::Seated);
-        // Standing hips; low ones held seated (the track's own posture
+        let (stand, seat) = (Posture::Standing, Posture::Crouched);
+        // Standing hips; low ones held crouched (the track's own posture
         // kept), and on while between the two bars.
         assert_eq!(prior(1.0, auto, Some(&floor), &legless), (stand, stand));
         assert_eq!(prior(0.6, auto, Some(&floor), &legless), (seat, stand));
@@ -138,15 +144,16 @@ mod tests {
 
     /// Moves seeds 4 and 12 (tuning part): the squatter behind the sitter,
     /// hips and knees mostly hidden, was fitted straight-legged through
-    /// the floor for each squat (crouch MPJPE 220.1 and 233.2 mm); with
-    /// the legs held seated by their low hips 166.6 and 169.4.
+    /// the floor for each squat (crouch MPJPE 220.1 and 233.2 mm); held
+    /// crouched by their low hips 140.1 and 131.0 (seated with the trunk
+    /// upright 178.5 and 169.4).
     #[test]
     fn a_squatter_whose_legs_are_hidden_is_fitted_crouching() {
         for seed in [4, 12] {
             let (r, stats) = run(Scenario::Moves(Part::Tune), seed, "");
             assert!(stats.lowered > 0, "seed {seed}: {stats:?}");
             let squat = scored(&r, "crouch");
-            assert!(squat.mpjpe_mm < 190.0, "seed {seed}: {r}");
+            assert!(squat.mpjpe_mm < 160.0, "seed {seed}: {r}");
             assert_eq!((r.id_switches, r.duplicates), (0, 0), "seed {seed}: {r}");
         }
     }

@@ -218,8 +218,8 @@ pub struct Track {
     mirror_run: u32,
     /// The posture its fit holds it to (`fit.posture`).
     posture: Posture,
-    /// Its legs unseen and its fitted hips low: the prior holds the legs
-    /// seated (`lowered`).
+    /// Its legs unseen and its fitted hips low: the prior holds it
+    /// crouched (`lowered`).
     hips_low: bool,
     /// Matched last frame and not partly behind anyone nearer: its radial
     /// velocity follows its facing (`heading`).
@@ -258,8 +258,8 @@ pub struct TrackerStats {
     /// view.
     pub away: u64,
     pub swaps_fixed: u64,
-    /// Track-frames fitted with the legs held seated by their low hips
-    /// (`lowered`), the image showing no seat.
+    /// Track-frames fitted crouched by their low hips (`lowered`), the
+    /// image showing no seat.
     pub lowered: u64,
     /// Tracks started again facing about (FLIP_AFTER_SWAPS).
     pub turned_about: u64,
