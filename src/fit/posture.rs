@@ -48,9 +48,9 @@ const SEATED_HIP: f64 = -1.36;
 const SEATED_KNEE: f64 = 1.08;
 /// Crouched: the trunk 0.6 rad (34 degrees) forward, split between the
 /// pelvis's pitch and the spine's flexion about as `track_a_lean`'s leans
-/// are (0.6 : 0.4); a squat's trunk leans 30-45 degrees forward. Measured on the tuning part at
-/// 0.35, 0.6 and 0.85 rad (moves 1-24, the squatter 178.5 -> 154.1 /
-/// 145.9 / 150.2 mm).
+/// are (0.6 : 0.4); a squat's trunk leans 30-45 degrees forward. Measured
+/// on the tuning part at 0.35, 0.6 and 0.85 rad (moves 1-24, the squatter
+/// 178.5 -> 154.1 / 145.9 / 150.2 mm).
 const CROUCHED_PITCH: f64 = 0.35;
 const CROUCHED_SPINE: f64 = 0.25;
 

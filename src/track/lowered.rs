@@ -118,24 +118,25 @@ mod tests {
         let fresh = prior_posture(auto, Some(&floor), &mut t, &legless);
         assert_eq!(fresh, Posture::Standing);
         t.fitted = SETTLED_FITS;
+        let at = floor;
         let mut prior = |share: f64, mode, floor: Option<&Floor>, obs: &Observation| {
-            hips_at(&mut t, &Floor::from_mounting(1.6, 10.0, 0.0), share);
+            hips_at(&mut t, &at, share);
             (prior_posture(mode, floor, &mut t, obs), t.posture)
         };
-        let (stand, seat) = (Posture::Standing, Posture::Crouched);
+        let (stand, low) = (Posture::Standing, Posture::Crouched);
         // Standing hips; low ones held crouched (the track's own posture
         // kept), and on while between the two bars.
         assert_eq!(prior(1.0, auto, Some(&floor), &legless), (stand, stand));
-        assert_eq!(prior(0.6, auto, Some(&floor), &legless), (seat, stand));
-        assert_eq!(prior(0.8, auto, Some(&floor), &legless), (seat, stand));
+        assert_eq!(prior(0.6, auto, Some(&floor), &legless), (low, stand));
+        assert_eq!(prior(0.8, auto, Some(&floor), &legless), (low, stand));
         // Risen: standing again, and 0.8 is not low.
         assert_eq!(prior(0.9, auto, Some(&floor), &legless).0, stand);
         assert_eq!(prior(0.8, auto, Some(&floor), &legless).0, stand);
         // The image's verdict (legs seen standing) clears it.
-        assert_eq!(prior(0.6, auto, Some(&floor), &legless).0, seat);
+        assert_eq!(prior(0.6, auto, Some(&floor), &legless).0, low);
         assert_eq!(prior(0.6, auto, Some(&floor), &whole).0, stand);
-        assert_eq!(prior(0.6, auto, Some(&floor), &legless).0, seat);
-        // A fixed posture, or no floor: never.
+        assert_eq!(prior(0.6, auto, Some(&floor), &legless).0, low);
+        // A fixed posture, or no floor: never (risen first, to clear it).
         let fixed = PostureMode::Always(stand);
         assert_eq!(prior(1.0, auto, Some(&floor), &legless).0, stand);
         assert_eq!(prior(0.6, fixed, Some(&floor), &legless).0, stand);
