@@ -49,9 +49,7 @@ const SETTLED_FITS: u32 = 5;
 
 /// The last fit's hip height above `floor` over `t`'s standing hip height.
 fn hips_share(floor: &Floor, t: &Track) -> f64 {
-    let hip = 0.5
-        * (floor.height_of(t.sites[coco::LEFT_HIP]) + floor.height_of(t.sites[coco::RIGHT_HIP]));
-    hip / t.skel.dims.hip_height
+    floor.height_of(coco::mid_hip(&t.sites)) / t.skel.dims.hip_height
 }
 
 /// The posture the pose prior holds `t`'s legs to, seen as `obs` under

@@ -169,11 +169,8 @@ pub(super) fn predict(cam: &Camera, t: &mut Track, dt: f64, pose: &mut Pose) {
     let torso = mid(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER)
         .distance(mid(coco::LEFT_HIP, coco::RIGHT_HIP));
     t.pred_size = torso.max(5.0);
-    let mid3 = |a: usize, b: usize| (sites[a] + sites[b]) * 0.5;
-    let (neck, pelvis) = (
-        mid3(coco::LEFT_SHOULDER, coco::RIGHT_SHOULDER),
-        mid3(coco::LEFT_HIP, coco::RIGHT_HIP),
-    );
+    let neck = (sites[coco::LEFT_SHOULDER] + sites[coco::RIGHT_SHOULDER]) * 0.5;
+    let pelvis = coco::mid_hip(&sites);
     let upright = neck.distance(pelvis) * cam.fx / (0.5 * (neck.z + pelvis.z)).max(0.05);
     t.gate_size = torso.max(GATE_UPRIGHT_SHARE * upright).max(5.0);
 }
