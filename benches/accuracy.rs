@@ -8,7 +8,8 @@
 //!   with and without detector noise, then the errors of each motion class
 //!   and each joint in both parts;
 //! - moves: the scripted moves the clips lack (sitting, kicking, crouching,
-//!   turning) and the car cabin, both parts as the real ones, with the
+//!   turning), the car cabin, the approach to a kiosk and the office (legs
+//!   hidden by desks and a counter), both parts as the real ones, with the
 //!   upper body's figures (head and arms at the shoulder centre, the
 //!   shoulder centre's error) that matter where the legs are never seen.
 //!

@@ -90,7 +90,8 @@ enum Command {
         /// walk, distorted, crossing, crowd1..crowd6 (N people in view at once),
         /// real motion: street, kiosk, street-held, kiosk-held; scripted
         /// moves: moves, moves-held; seated in a car: cabin, cabin-held; close
-        /// to a kiosk camera, legs out of view: approach, approach-held.
+        /// to a kiosk camera, legs out of view: approach, approach-held; legs
+        /// hidden by desks and a counter: office, office-held.
         #[arg(long, default_value = "walk")]
         scenario: String,
         #[arg(long, default_value_t = 1)]
@@ -292,7 +293,7 @@ fn sim(
         Error::Usage(format!(
             "--scenario {scenario}: use walk, distorted, crossing, crowd1..crowd6, \
              street, kiosk, street-held, kiosk-held, moves, moves-held, cabin, cabin-held, \
-             approach or approach-held"
+             approach, approach-held, office or office-held"
         ))
     })?;
     if !(noise.is_finite() && (0.0..=10.0).contains(&noise)) {

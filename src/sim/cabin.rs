@@ -14,22 +14,22 @@
 //! right: the tuning car drives on the right (its driver at `a > 0`), the
 //! held-out one on the left (the stage mirrored).
 //!
-//! Design: the occluders are solid boxes and a keypoint is hidden when the
-//! segment from the camera to it passes through one. The nearer-person box
-//! of `scene::detect` is not applied in the cabin (an occupant's padded box
-//! covers a third of the image there): what stands between occupants is
-//! the front seats, and their headrest boxes are wide enough to stand for
-//! the front occupants' heads before them.
+//! Design: the occluders are `occluders::Block`s in car coordinates. The
+//! nearer-person box of `scene::detect` is not applied in the cabin (an
+//! occupant's padded box covers a third of the image there): what stands
+//! between occupants is the front seats, and their headrest boxes are wide
+//! enough to stand for the front occupants' heads before them.
 
 use super::clips::Part;
 use super::moves::{smooth, window};
+use super::occluders::{Block, Occluders};
 use super::scene::{floor_point, normal, Figure};
 use crate::body::anthropometry::HEAD_SIZE_CV;
 use crate::body::skeleton::{dof, Skeleton, NUM_DOFS};
 use crate::body::BodyDims;
 use crate::camera::Floor;
 use crate::coco::NUM_KEYPOINTS as K;
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
 use std::f64::consts::TAU;
@@ -107,105 +107,44 @@ pub(super) fn mounting(part: Part) -> Floor {
     Floor::from_mounting(c.camera_height, c.pitch_deg, 0.0)
 }
 
-/// A solid box in car coordinates (`lo` and `hi` as (a, h, b)).
-#[derive(Clone, Copy, Debug)]
-struct Block {
-    lo: DVec3,
-    hi: DVec3,
-}
-
-impl Block {
-    fn new(a: (f64, f64), h: (f64, f64), b: (f64, f64)) -> Block {
-        Block {
-            lo: DVec3::new(a.0, h.0, b.0),
-            hi: DVec3::new(a.1, h.1, b.1),
-        }
-    }
-
-    /// Whether the segment from `p` to `q` passes through the box (slabs).
-    fn cuts(&self, p: DVec3, q: DVec3) -> bool {
-        let d = q - p;
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for i in 0..3 {
-            if d[i].abs() < 1e-12 {
-                if p[i] < self.lo[i] || p[i] > self.hi[i] {
-                    return false;
-                }
-                continue;
-            }
-            let (a, b) = ((self.lo[i] - p[i]) / d[i], (self.hi[i] - p[i]) / d[i]);
-            t0 = t0.max(a.min(b));
-            t1 = t1.min(a.max(b));
-        }
-        t0 <= t1
-    }
-}
-
-/// What hides keypoints in a cabin.
-pub struct Occluders {
-    floor: Floor,
-    base: DMat3,
-    blocks: Vec<Block>,
-}
-
-impl Occluders {
-    pub(super) fn of(part: Part) -> Occluders {
-        let c = car(part);
-        let floor = mounting(part);
-        let mut blocks = vec![
-            // Dashboard and footwells, across the car in front of the knees.
-            Block::new((-0.9, 0.9), (-0.2, 0.7), (-0.5, 0.22)),
-        ];
-        for s in &c.seats {
-            // The lap and the cushion in front of the hip joints.
+/// What hides keypoints in a cabin: the dashboard and footwells, the laps
+/// and cushions, the front seats' backs and headrests, on the cabin's
+/// `floor` (`mounting`).
+pub(super) fn occluders(part: Part, floor: &Floor) -> Occluders {
+    let c = car(part);
+    let mut blocks = vec![
+        // Dashboard and footwells, across the car in front of the knees.
+        Block::new((-0.9, 0.9), (-0.2, 0.7), (-0.5, 0.22)),
+    ];
+    for s in &c.seats {
+        // The lap and the cushion in front of the hip joints.
+        blocks.push(Block::new(
+            (s.a - 0.2, s.a + 0.2),
+            (s.h - 0.12, s.h + 0.1),
+            (s.b - 0.4, s.b - 0.04),
+        ));
+        if s.front {
+            // The cushion and its frame, over the rear footwell.
             blocks.push(Block::new(
-                (s.a - 0.2, s.a + 0.2),
-                (s.h - 0.12, s.h + 0.1),
-                (s.b - 0.4, s.b - 0.04),
+                (s.a - 0.26, s.a + 0.26),
+                (-0.2, s.h + 0.03),
+                (s.b - 0.45, s.b + 0.3),
             ));
-            if s.front {
-                // The cushion and its frame, over the rear footwell.
-                blocks.push(Block::new(
-                    (s.a - 0.26, s.a + 0.26),
-                    (-0.2, s.h + 0.03),
-                    (s.b - 0.45, s.b + 0.3),
-                ));
-                // The back and the headrest (with the head before it).
-                let back = s.b + 0.24;
-                blocks.push(Block::new(
-                    (s.a - 0.26, s.a + 0.26),
-                    (s.h, s.h + 0.55),
-                    (back, back + 0.12),
-                ));
-                blocks.push(Block::new(
-                    (s.a - 0.13, s.a + 0.13),
-                    (s.h + 0.55, s.h + 0.84),
-                    (back + 0.04, back + 0.14),
-                ));
-            }
-        }
-        Occluders {
-            floor,
-            base: Skeleton::base_for_up(floor.up),
-            blocks,
+            // The back and the headrest (with the head before it).
+            let back = s.b + 0.24;
+            blocks.push(Block::new(
+                (s.a - 0.26, s.a + 0.26),
+                (s.h, s.h + 0.55),
+                (back, back + 0.12),
+            ));
+            blocks.push(Block::new(
+                (s.a - 0.13, s.a + 0.13),
+                (s.h + 0.55, s.h + 0.84),
+                (back + 0.04, back + 0.14),
+            ));
         }
     }
-
-    /// A camera-frame point in car coordinates.
-    fn car(&self, p: DVec3) -> DVec3 {
-        let (x, z) = (self.base * DVec3::X, self.base * DVec3::Z);
-        DVec3::new(x.dot(p), self.floor.height_of(p), z.dot(p))
-    }
-
-    /// The keypoints (COCO indices) some occluder hides from the camera.
-    pub(super) fn hidden(&self, sites: &[DVec3; K]) -> Vec<usize> {
-        let eye = self.car(DVec3::ZERO);
-        let hides = |k: &usize| {
-            let p = self.car(sites[*k]);
-            self.blocks.iter().any(|b| b.cuts(eye, p))
-        };
-        (0..K).filter(hides).collect()
-    }
+    Occluders::new(*floor, blocks)
 }
 
 /// What an occupant does between episodes.
@@ -480,21 +419,6 @@ mod tests {
     use super::*;
     use crate::body::skeleton::LIMITS;
     use crate::coco;
-
-    #[test]
-    fn a_segment_through_a_box_is_cut_one_beside_it_is_not() {
-        let b = Block::new((0.0, 1.0), (0.0, 1.0), (0.0, 1.0));
-        let p = DVec3::new(0.5, 0.5, -1.0);
-        assert!(b.cuts(p, DVec3::new(0.5, 0.5, 2.0)));
-        assert!(b.cuts(p, DVec3::new(0.5, 0.5, 0.5)), "ends inside");
-        assert!(!b.cuts(p, DVec3::new(0.5, 0.5, -0.1)), "stops short");
-        assert!(
-            b.cuts(p, DVec3::new(1.5, 0.5, 2.0)),
-            "crosses a corner slab"
-        );
-        assert!(!b.cuts(p, DVec3::new(4.0, 0.5, 2.0)), "passes beside");
-        assert!(!b.cuts(DVec3::new(1.5, 0.5, -1.0), DVec3::new(1.5, 0.5, 2.0)));
-    }
 
     #[test]
     fn occupants_sit_in_their_seats_inside_the_limits_feet_on_the_floor() {

@@ -20,6 +20,8 @@ pub mod clips;
 pub mod eval;
 pub mod mocap;
 mod moves;
+mod occluders;
+mod office;
 pub mod performer;
 pub mod scene;
 mod scripts;
@@ -68,6 +70,12 @@ pub enum Scenario {
     /// in from the side never showing their feet), and a passer-by behind
     /// them. Held out: another camera and the story mirrored, re-timed.
     Approach(Part),
+    /// 12 s of an office from a sensor high on the wall, the floor in view:
+    /// two people at desks (one seated throughout, one standing up and
+    /// sitting down again) and one standing behind a counter, at 2.8 to
+    /// 5.2 m, their legs (the counter's: hips too) hidden by the furniture.
+    /// Held out: another camera, other draws, the stage mirrored.
+    Office(Part),
 }
 
 impl Scenario {
@@ -80,17 +88,20 @@ impl Scenario {
         Scenario::Street(Part::Held),
         Scenario::Kiosk(Part::Held),
     ];
-    /// The scripted moves and the cabin, tuning part first.
-    pub const MOVES: [Scenario; 6] = [
+    /// The scripted moves, the cabin, the approach and the office, tuning
+    /// part first.
+    pub const MOVES: [Scenario; 8] = [
         Scenario::Moves(Part::Tune),
         Scenario::Cabin(Part::Tune),
         Scenario::Approach(Part::Tune),
+        Scenario::Office(Part::Tune),
         Scenario::Moves(Part::Held),
         Scenario::Cabin(Part::Held),
         Scenario::Approach(Part::Held),
+        Scenario::Office(Part::Held),
     ];
     /// Every scenario `mocapd sim` knows: the accuracy bench's, the
-    /// crowds, the real ones, the moves and the cabin.
+    /// crowds, the real ones and [`Scenario::MOVES`].
     pub fn every() -> impl Iterator<Item = Scenario> + Clone {
         (Scenario::ALL.into_iter())
             .chain(Scenario::CROWDS)
@@ -130,6 +141,8 @@ impl Scenario {
             Scenario::Cabin(Part::Held) => "cabin-held",
             Scenario::Approach(Part::Tune) => "approach",
             Scenario::Approach(Part::Held) => "approach-held",
+            Scenario::Office(Part::Tune) => "office",
+            Scenario::Office(Part::Held) => "office-held",
         }
     }
 
@@ -140,7 +153,8 @@ impl Scenario {
             | Scenario::Kiosk(p)
             | Scenario::Moves(p)
             | Scenario::Cabin(p)
-            | Scenario::Approach(p) => Some(p),
+            | Scenario::Approach(p)
+            | Scenario::Office(p) => Some(p),
             _ => None,
         }
     }
@@ -159,10 +173,12 @@ impl Scenario {
         }
     }
 
-    /// What hides keypoints besides nearer people (the cabin's seats).
-    pub(super) fn occluders(self) -> Option<cabin::Occluders> {
+    /// What hides keypoints besides nearer people (the cabin's seats, the
+    /// office's desks) on the scene's `floor`.
+    pub(super) fn occluders(self, floor: &crate::camera::Floor) -> Option<occluders::Occluders> {
         match self {
-            Scenario::Cabin(p) => Some(cabin::Occluders::of(p)),
+            Scenario::Cabin(p) => Some(cabin::occluders(p, floor)),
+            Scenario::Office(p) => Some(office::occluders(p, floor)),
             _ => None,
         }
     }
@@ -177,6 +193,7 @@ impl Scenario {
         match self {
             Scenario::Moves(p) => moves::cast(p, floor, seed),
             Scenario::Cabin(p) => cabin::cast(p, seed),
+            Scenario::Office(p) => office::cast(p, floor, seed),
             _ => Vec::new(),
         }
     }
@@ -189,7 +206,8 @@ impl Scenario {
             Scenario::Street(_)
             | Scenario::Kiosk(_)
             | Scenario::Moves(_)
-            | Scenario::Approach(_) => 12.0,
+            | Scenario::Approach(_)
+            | Scenario::Office(_) => 12.0,
             Scenario::Cabin(_) => Scenario::CABIN_S,
         }
     }
@@ -238,7 +256,9 @@ impl Scenario {
     /// 106 degree lens (f = 350, strong barrel distortion) and no floor;
     /// held out a 110 degree one, stronger and decentred. `Approach`: 1.75
     /// m high pitched 15 degrees, f = 380; held out 1.5 m, 8 degrees, f =
-    /// 340 with mild barrel distortion.
+    /// 340 with mild barrel distortion. `Office`: 2.4 m high pitched 22
+    /// degrees, f = 400; held out 2.1 m, 15 degrees, f = 360 with mild
+    /// barrel distortion.
     pub fn camera_toml(self) -> String {
         let opencv = |f: f64, k: &str| {
             format!(
@@ -271,6 +291,10 @@ impl Scenario {
             }
             Scenario::Moves(Part::Held) => {
                 (opencv(480.0, "-0.08, 0.01, 0.0, 0.0, 0.0"), (1.35, 6.0))
+            }
+            Scenario::Office(Part::Tune) => ("fx = 400.0\nfy = 400.0\n".to_string(), (2.4, 22.0)),
+            Scenario::Office(Part::Held) => {
+                (opencv(360.0, "-0.12, 0.02, 0.0, 0.0, 0.0"), (2.1, 15.0))
             }
             Scenario::Cabin(p) => {
                 let (lens, centre) = match p {
@@ -503,6 +527,7 @@ mod tests {
             let want: BTreeSet<&str> = match sc {
                 Scenario::Moves(_) => ["sit", "kick", "crouch", "turn"].into(),
                 Scenario::Approach(_) => ["approach", "scripted"].into(),
+                Scenario::Office(_) => ["desk", "desk-up", "counter"].into(),
                 _ => ["driver", "passenger"].into(),
             };
             assert_eq!(got, want, "{sc}");
@@ -511,6 +536,7 @@ mod tests {
             let (near, far) = match sc {
                 Scenario::Moves(_) => (2.5, 7.5),
                 Scenario::Approach(_) => (1.0, 8.0),
+                Scenario::Office(_) => (2.5, 6.0),
                 _ => (0.85, 1.8),
             };
             assert!(persons().all(|p| (near..far).contains(&depth(p))), "{sc}");
@@ -528,6 +554,7 @@ mod tests {
         for (tune, held) in [
             (Scenario::Moves(Part::Tune), Scenario::Moves(Part::Held)),
             (Scenario::Cabin(Part::Tune), Scenario::Cabin(Part::Held)),
+            (Scenario::Office(Part::Tune), Scenario::Office(Part::Held)),
         ] {
             let (a, b) = (generate(tune, 2, 0.0), generate(held, 2, 0.0));
             assert_ne!(a.camera_toml, b.camera_toml);

@@ -1,10 +1,12 @@
 //! Scripted moves the CMU clips lack, as joint angles on our own
 //! [`Skeleton`]: sitting down on a chair and standing up (working at a desk
 //! while seated: typing, reaching forward, leaning back), a front kick on a
-//! planted stance foot, a squat with the heels down, and a stepping turn on
-//! the spot. Owns the moves' angle curves, their timings and amplitudes
-//! drawn per benchmark part, the feet-planted placement that keeps a foot on
-//! the floor where it stands, and the cast of the `moves` scenes.
+//! planted stance foot, a squat with the heels down, a stepping turn on
+//! the spot, and (for the office) the desk work seated or at a counter
+//! standing throughout. Owns the moves' angle curves, their timings and
+//! amplitudes drawn per benchmark part, the feet-planted placement that
+//! keeps a foot on the floor where it stands, and the cast of the `moves`
+//! scenes.
 //!
 //! Signs follow `body::skeleton` (hip flex - = thigh forward, knee + =
 //! flexed, pelvis pitch + = trunk forward). A limb's angle from the
@@ -39,6 +41,11 @@ pub enum Move {
     Crouch,
     /// Turns on the spot in steps, a full turn or more, then stands.
     Turn,
+    /// Sits at a desk throughout, working (the desk's upper body).
+    Desk,
+    /// Stands at a counter throughout, working at it (the desk's upper
+    /// body on straight legs).
+    Counter,
 }
 
 impl Move {
@@ -49,6 +56,8 @@ impl Move {
             Move::Kick => "kick",
             Move::Crouch => "crouch",
             Move::Turn => "turn",
+            Move::Desk => "desk",
+            Move::Counter => "counter",
         }
     }
 }
@@ -62,6 +71,21 @@ pub struct Cue {
     pub spot: (f64, f64),
     pub yaw_deg: f64,
     pub start: f64,
+}
+
+impl Cue {
+    /// The cue on `part`'s stage: the tuning one, or it mirrored left to
+    /// right (the held-out one).
+    pub(super) fn on(self, part: Part) -> Cue {
+        match part {
+            Part::Tune => self,
+            Part::Held => Cue {
+                spot: (-self.spot.0, self.spot.1),
+                yaw_deg: -self.yaw_deg,
+                ..self
+            },
+        }
+    }
 }
 
 /// The `moves` stage (tuning part; the held-out stage is it mirrored):
@@ -99,15 +123,7 @@ pub(super) const MOVES: [Cue; 4] = [
 pub(super) fn cast(part: Part, floor: &Floor, seed: u64) -> Vec<Box<dyn Figure>> {
     let salt = 0x6d6f_7665_735f_5f31 ^ (u64::from(part == Part::Held) << 40);
     let mut rng = SmallRng::seed_from_u64(seed ^ salt);
-    let mirror = |c: &Cue| match part {
-        Part::Tune => *c,
-        Part::Held => Cue {
-            spot: (-c.spot.0, c.spot.1),
-            yaw_deg: -c.yaw_deg,
-            ..*c
-        },
-    };
-    let people = MOVES.iter().map(mirror).map(|c| {
+    let people = MOVES.iter().map(|c| c.on(part)).map(|c| {
         let f: Box<dyn Figure> = Box::new(Mover::new(c, part, floor, &mut rng));
         f
     });
@@ -190,6 +206,13 @@ impl Style {
                 0.0,
                 pick(40f64..50.0, 55.0..65.0).to_radians(),
             ),
+            Move::Desk => (
+                0.0,
+                0.0,
+                pick(5.0..7.0, 4.0..5.5),
+                pick(1.45..1.53, 1.53..1.6),
+            ),
+            Move::Counter => (0.0, 0.0, pick(4.5..6.0, 3.5..4.5), 0.0),
         };
         let cycle = Style {
             rest,
@@ -221,6 +244,7 @@ impl Style {
             Move::Sit | Move::Crouch => self.rest + 2.0 * self.dur + self.hold,
             Move::Kick => self.rest + self.dur,
             Move::Turn => self.rest + self.steps() * self.dur,
+            Move::Desk | Move::Counter => self.hold,
         }
     }
 }
@@ -394,6 +418,15 @@ fn angles(mv: Move, st: &Style, t: f64, yaw: f64) -> ([f64; NUM_DOFS], [bool; 2]
             q[SPINE + 2] = 0.12 * st.dir * turning;
             q[YAW] = yaw + st.dir * turned;
         }
+        Move::Desk | Move::Counter => {
+            q[PITCH] = -0.05 * f64::from(mv == Move::Desk);
+            desk(&mut q, tau, st.hold);
+            match mv {
+                Move::Desk => legs(&mut q, -st.amp, 0.08),
+                // The legs stay upright under the trunk's lean.
+                _ => legs(&mut q, 0.0, 0.05),
+            }
+        }
     }
     (q, planted)
 }
@@ -434,10 +467,14 @@ pub(super) struct Mover {
     skel: Skeleton,
     style: Style,
     feet: [Option<DVec3>; 2],
+    /// The truth persons' `motion` class.
+    class: &'static str,
 }
 
 impl Mover {
-    fn new(cue: Cue, part: Part, floor: &Floor, rng: &mut SmallRng) -> Mover {
+    /// `cue`'s person, body and style drawn from `rng` for `part`, the
+    /// truth's class `cue.mv`'s name.
+    pub(super) fn new(cue: Cue, part: Part, floor: &Floor, rng: &mut SmallRng) -> Mover {
         let f: [f64; 8] = std::array::from_fn(|_| (1.0 + 0.03 * normal(rng)).clamp(0.92, 1.08));
         let dims = BodyDims::from_stature(rng.random_range(1.55..1.95)).scaled(&f);
         let mut skel = Skeleton::new(dims);
@@ -447,7 +484,13 @@ impl Mover {
             cue,
             skel,
             feet: [None, None],
+            class: cue.mv.name(),
         }
+    }
+
+    /// The same person under another truth class.
+    pub(super) fn classed(self, class: &'static str) -> Mover {
+        Mover { class, ..self }
     }
 
     /// The angles and planted feet at scene time `t` (after the start).
@@ -472,7 +515,7 @@ impl Figure for Mover {
     }
 
     fn motion(&self) -> &'static str {
-        self.cue.mv.name()
+        self.class
     }
 }
 

@@ -56,8 +56,8 @@ pub struct TruthPerson {
     #[serde(default = "scripted")]
     pub motion: String,
     /// COCO indices of the keypoints the scene's fixed occluders (a car's
-    /// seats and dashboard) hide from the camera: the detector reports
-    /// none of them. Absent when nothing is hidden.
+    /// seats and dashboard, an office's desks) hide from the camera: the
+    /// detector reports none of them. Absent when nothing is hidden.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub hidden: Vec<usize>,
 }
@@ -449,7 +449,7 @@ pub fn generate(scenario: Scenario, seed: u64, noise: f64) -> Scene {
     let cam = camera_of(&camera_toml);
     // A cabin's camera config has no floor; its people sit in the car's.
     let floor = (scenario.stage_floor().or(cam.floor)).expect("scenario stages have a floor");
-    let occluders = scenario.occluders();
+    let occluders = scenario.occluders(&floor);
     let mut body_rng = SmallRng::seed_from_u64(seed);
     let mut rng = SmallRng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let mut people: Vec<Person> = (scenario.scripts().iter())
