@@ -4,7 +4,8 @@
 //! unseen (behind someone nearer, a desk, a counter) and whose last fit
 //! held the hips low above the floor is crouching or sitting; the prior
 //! holds them crouched (`Posture::Crouched`: seated legs, the trunk
-//! forward) until the fitted hips rise again.
+//! forward) behind someone nearer, seated behind furniture, until the
+//! fitted hips rise again.
 //!
 //! Design: seen from the front, a knee bending moves the ankle and the
 //! knee along the line of sight, so the image's terms change with the
@@ -24,8 +25,37 @@
 //! kiosk seed 65's dancer was lost for 19 frames; with the trunk forward
 //! (`Posture::Crouched`) the dancer is kept (count 0.942 -> 0.994) and
 //! the squatter's MPJPE falls 33 mm more (moves 1-24: 178.5 -> 145.9).
+//!
+//! A tall person seated behind a desk fools the hips' height: with the
+//! stature unmeasured (no foot seen) the skeleton has the prior's, and a
+//! tall seated upper body is a standing prior-sized one's nearer, its hips
+//! high enough to stand (the office scenes' desk workers of 1.79-1.88 m
+//! were fitted standing 0.44-0.54 m too near). The second cue is the
+//! image's own: with the hips seen and the legs not, the stature an
+//! upright stance gives the hips and eyes (`stature::upper_height_sample`,
+//! the one people cut off by the image's edge are measured by) comes out
+//! short for a seated person (for office seed 1's 1.87 m sitter the
+//! geometry gives about 1.5 m); a stature more than SHORT_SDS population
+//! spreads under the prior's mean says the stance is not upright. Lowered
+//! so, the track is held seated (the upright trunk of someone at a desk):
+//! its hips are seen, which a squat behind someone seldom shows; held
+//! crouched instead, the office's desk workers erred 169.6 mm, seated
+//! 132.3 (tuning 1-24; desk-up 164.5 -> 155.5, the squatter 145.0 ->
+//! 146.5). A squatter who does show the hips is held seated so too, until
+//! the fit sinks the hips under a seat's height (DEEP_HIPS): then crouched.
+//!
+//! Who hides the legs tells the two apart where the hips are unseen too.
+//! Behind someone nearer (the tracker's `overlapped_now`: the moves'
+//! squatter behind the sitter, the kiosk's dancers) low hips are a
+//! crouch; with no one tracked before them the legs are behind something
+//! else, furniture, and low hips are a seat (a desk, a table). Held
+//! crouched whoever hid them, the office's sitters whose hips the desk
+//! hides erred 132.3 mm (desk, tuning 1-24; desk-up 155.5), held seated
+//! when no one overlaps them 112.4 (desk-up 143.6); the squatter, the
+//! kiosk's and the street's figures within 0.5 mm.
 
 use super::*;
+use crate::body::anthropometry::ADULT_STATURE_SD_M;
 use crate::camera::Floor;
 
 /// Fitted hips under this share of the skeleton's hip height above the
@@ -36,6 +66,23 @@ use crate::camera::Floor;
 /// / 185.9 (hidden dancers fitted too deep were held low; measured with
 /// the seated neutral, before `Posture::Crouched`).
 const LOW_HIPS: f64 = 0.7;
+/// Fitted hips under this share of the hip height, held seated, are a
+/// squat's: a seat holds the hip joints at about the knees' height (0.54
+/// of the hip height in the tables; the office's sitters were fitted at
+/// 0.52-0.8), a squat sinks them below the knees. The moves' squatter
+/// showing the hips behind the sitter (tuning seeds 3 and 8) stood short
+/// and was held seated, the upright trunk wrong for a squat; fitted so,
+/// its hips sank to 0.14-0.3. Measured on the tuning part at 0.3 / 0.35
+/// / 0.4 / 0.45 / 0.5: the squatter (moves 1-24) 146.5 -> 145.3 / 145.3
+/// / 145.3 / 145.2 / 145.2 mm, the office's desk workers 132.3 at 0.45
+/// and under, 134.1 at 0.5; the kiosk (1-96) as before at 0.4. Only a
+/// seat whose hips have stood at DEEP_HIPS or higher sinks so
+/// (`Track::seat_seen`): a new track is lowered while its depth still
+/// settles, the hips at 0.1-0.3 (office seeds 2 and 14's desk workers,
+/// turned crouched at once: desk 203.9 / 190.9 mm, kept seated 124.6 /
+/// 119.2; tuning 1-24 desk 112.4 -> 106.1, desk-up 143.6 -> 140.5, the
+/// squatter 145.3 as before).
+const DEEP_HIPS: f64 = 0.4;
 /// Fitted hips above this share of the hip height stand again.
 const RISEN_HIPS: f64 = 0.85;
 /// Fits a track has had before its hips can lower its legs: a new
@@ -47,37 +94,99 @@ const RISEN_HIPS: f64 = 0.85;
 /// 176.2 at 0, 178.5 at 5, 180.8 at 15.
 const SETTLED_FITS: u32 = 5;
 
+/// An upright stance whose stature falls this many population spreads
+/// (`ADULT_STATURE_SD_M`) under the prior's mean (1.52 m at the default
+/// 1.70: 2 % of adults) is a seat or a crouch. Measured on the tuning
+/// part as a bar of 1.45 / 1.5 / 1.516 / 1.55 m (one frame short was
+/// enough then; SHORT_FRAMES): the office's desk workers 238.8 -> 175.8 /
+/// 167.1 / 163.3 / 155.0 mm, the moves' squatter 145.9 -> 141.7 / 141.8 /
+/// 141.7 / 142.0; the kiosk's dancers (1-96) 183.3 -> 183.5 / 183.7 /
+/// 183.8 / 183.7.
+const SHORT_SDS: f64 = 2.0;
+/// Frames in a row the stance must stand short. At 1 the tuning part
+/// paid for it (kiosk 97-192 duplicates 3 -> 4, street 49-96 switches 34
+/// -> 35 and duplicates 107 -> 109, the kiosk's dancers 183.3 -> 183.8
+/// mm); at 2 / 3 / 8 every kiosk and street figure is as without the
+/// rule, the desk 163.3 -> 169.6 / 170.2 / 182.5 and the squatter 141.7
+/// -> 144.9 / 145.9 / 145.9.
+const SHORT_FRAMES: u32 = 2;
+
 /// The last fit's hip height above `floor` over `t`'s standing hip height.
 fn hips_share(floor: &Floor, t: &Track) -> f64 {
     floor.height_of(coco::mid_hip(&t.sites)) / t.skel.dims.hip_height
 }
 
-/// The posture the pose prior holds `t`'s legs to, seen as `obs` under
-/// `mode`: crouched while `t.hips_low` (set when a standing track's last fit,
-/// after SETTLED_FITS, held the hips under LOW_HIPS with no verdict from
-/// the image, cleared above RISEN_HIPS or by the image's verdict), else
-/// `t.posture`.
+/// Whether `obs` shows both hips but no knee or ankle, the image's edge
+/// not cutting them off, and an upright stance would give its hips and
+/// eyes a stature under `bar` (m): seated or crouched behind something.
+fn stands_short(cam: &Camera, floor: &Floor, t: &Track, obs: &Observation, bar: f64) -> bool {
+    let hips = [coco::LEFT_HIP, coco::RIGHT_HIP];
+    let legs = coco::KNEES_AND_ANKLES;
+    if hips.iter().any(|&k| obs.conf[k] <= 0.0) || legs.iter().any(|&k| obs.conf[k] > 0.0) {
+        return false;
+    }
+    if stature::legs_below_image(cam, obs) {
+        return false;
+    }
+    let ahead = stature::eyes_ahead(floor, &t.sites);
+    let upright = stature::upper_height_sample(cam, floor, obs, ahead);
+    upright.is_some_and(|s| s.stature < bar)
+}
+
+/// The posture the pose prior holds `t`'s legs to, seen as `obs` by `cam`
+/// under `mode`, `prior_height` the stature an unmeasured person is given,
+/// `behind` whether someone nearer overlaps the track this frame:
+/// `t.lowered` while set, else `t.posture`. A standing track after
+/// SETTLED_FITS, with no verdict from the image, is lowered when its last
+/// fit held the hips under LOW_HIPS (crouched `behind` someone, else
+/// seated: the furniture's sitter), seated when `stands_short`
+/// held SHORT_SDS under `prior_height` for SHORT_FRAMES in a row; it
+/// stays so, in the posture it was lowered to (a seat turned to a crouch
+/// once hips that stood at DEEP_HIPS sink under it), until the fitted
+/// hips rise above RISEN_HIPS or the image gives a verdict.
 pub(super) fn prior_posture(
     mode: PostureMode,
-    floor: Option<&Floor>,
+    cam: &Camera,
+    prior_height: f64,
     t: &mut Track,
     obs: &Observation,
+    behind: bool,
 ) -> Posture {
     if Posture::shown_by(obs).is_some() {
-        t.hips_low = false;
-    } else if let (PostureMode::Auto, Some(floor)) = (mode, floor) {
+        t.lowered = None;
+        t.short_run = 0;
+        t.seat_seen = false;
+    } else if let (PostureMode::Auto, Some(floor)) = (mode, cam.floor.as_ref()) {
         let share = hips_share(floor, t);
-        if share < LOW_HIPS && t.posture == Posture::Standing && t.fitted >= SETTLED_FITS {
-            t.hips_low = true;
-        } else if share > RISEN_HIPS {
-            t.hips_low = false;
+        let bar = prior_height - SHORT_SDS * ADULT_STATURE_SD_M;
+        let settled = t.posture == Posture::Standing && t.fitted >= SETTLED_FITS;
+        let short = settled && stands_short(cam, floor, t, obs, bar);
+        t.short_run = if short { t.short_run + 1 } else { 0 };
+        t.seat_seen &= t.lowered == Some(Posture::Seated);
+        let cause = match settled {
+            false => None,
+            true if share < LOW_HIPS && behind => Some(Posture::Crouched),
+            true if share < LOW_HIPS => Some(Posture::Seated),
+            true if t.short_run >= SHORT_FRAMES => Some(Posture::Seated),
+            true => None,
+        };
+        match cause {
+            Some(held) => {
+                t.lowered.get_or_insert(held);
+            }
+            None if share > RISEN_HIPS => t.lowered = None,
+            None => {}
+        }
+        if t.lowered == Some(Posture::Seated) {
+            if share >= DEEP_HIPS {
+                t.seat_seen = true;
+            } else if t.seat_seen {
+                t.lowered = Some(Posture::Crouched);
+                t.seat_seen = false;
+            }
         }
     }
-    if t.hips_low {
-        Posture::Crouched
-    } else {
-        t.posture
-    }
+    t.lowered.unwrap_or(t.posture)
 }
 
 #[cfg(test)]
@@ -111,15 +220,23 @@ mod tests {
         let whole = Observation::perfect(&t.skel, &cam, &q, 0.8);
         assert_eq!(Posture::shown_by(&whole), Some(Posture::Standing));
         let auto = PostureMode::Auto;
+        let (mut floored, floorless) = (cam.clone(), cam.clone());
+        floored.floor = Some(floor);
+        let h = t.height_m;
         // A new track's low hips say nothing yet.
         hips_at(&mut t, &floor, 0.6);
-        let fresh = prior_posture(auto, Some(&floor), &mut t, &legless);
+        let fresh = prior_posture(auto, &floored, h, &mut t, &legless, true);
         assert_eq!(fresh, Posture::Standing);
         t.fitted = SETTLED_FITS;
         let at = floor;
         let mut prior = |share: f64, mode, floor: Option<&Floor>, obs: &Observation| {
             hips_at(&mut t, &at, share);
-            (prior_posture(mode, floor, &mut t, obs), t.posture)
+            let cam = if floor.is_some() {
+                &floored
+            } else {
+                &floorless
+            };
+            (prior_posture(mode, cam, h, &mut t, obs, true), t.posture)
         };
         let (stand, low) = (Posture::Standing, Posture::Crouched);
         // Standing hips; low ones held crouched (the track's own posture
@@ -139,6 +256,82 @@ mod tests {
         assert_eq!(prior(1.0, auto, Some(&floor), &legless).0, stand);
         assert_eq!(prior(0.6, fixed, Some(&floor), &legless).0, stand);
         assert_eq!(prior(0.6, auto, None, &legless).0, stand);
+        // Held seated (the short stance's verdict): hips at a seat's height
+        // stay seated; sunk under DEEP_HIPS, a squat's, crouched from then.
+        let sit = Posture::Seated;
+        t.lowered = Some(sit);
+        let mut held = |share: f64| {
+            hips_at(&mut t, &floor, share);
+            prior_posture(auto, &floored, h, &mut t, &legless, true)
+        };
+        // Lowered with the hips under a seat's height (a fit still
+        // settling): a seat until they have stood at one.
+        assert_eq!(held(0.3), sit);
+        assert_eq!(held(0.5), sit);
+        assert_eq!(held(0.35), low);
+        assert_eq!(held(0.5), low);
+        // Low hips no one nearer overlaps: a seat behind furniture.
+        t.lowered = None;
+        hips_at(&mut t, &floor, 0.6);
+        let clear = prior_posture(auto, &floored, h, &mut t, &legless, false);
+        assert_eq!((clear, t.posture), (sit, stand));
+    }
+
+    /// `scenario` at `seed`: some track lowered, no ID switch and no
+    /// duplicate, and each class of `bars` (class, MPJPE mm) under its bar.
+    fn lowered_under(scenario: Scenario, seed: u64, bars: &[(&str, f64)]) {
+        let (r, stats) = run(scenario, seed, "");
+        assert!(stats.lowered > 0, "seed {seed}: {stats:?}");
+        for &(class, bar) in bars {
+            assert!(
+                scored(&r, class).mpjpe_mm < bar,
+                "seed {seed}, {class}: {r}"
+            );
+        }
+        assert_eq!((r.id_switches, r.duplicates), (0, 0), "seed {seed}: {r}");
+    }
+
+    #[test]
+    fn tall_desk_workers_whose_hips_stand_high_are_held_seated_by_their_short_stance() {
+        // Office tuning seeds 6 and 9: desk workers of 1.79 m, the hips
+        // seen over the desk, were fitted standing too near (319.5 / 322.7
+        // mm); held crouched, trunk forward, 138.2 / 143.3; seated 97.4 /
+        // 93.9. The one standing at the counter, hips hidden, stays
+        // standing (107.8 / 107.1 mm).
+        for seed in [6, 9] {
+            lowered_under(
+                Scenario::Office(Part::Tune),
+                seed,
+                &[("desk", 120.0), ("counter", 130.0)],
+            );
+        }
+    }
+
+    /// Office tuning seeds 5 and 11: the sitters whose hips the desk
+    /// hides, the fitted hips low, no one before them: held crouched
+    /// (trunk forward) the desk erred 131.9 / 131.7 mm and desk-up 141.0 /
+    /// 153.5; held seated 77.8 / 79.2 and 98.5 / 122.3.
+    #[test]
+    fn sitters_whose_hips_furniture_hides_are_held_seated() {
+        for seed in [5, 11] {
+            lowered_under(
+                Scenario::Office(Part::Tune),
+                seed,
+                &[("desk", 100.0), ("desk-up", 130.0)],
+            );
+        }
+    }
+
+    /// Office tuning seeds 2 and 14: the desk workers, lowered seated
+    /// while the new track's depth still settled (the fitted hips at 0.1-0.3
+    /// of the hip height), were turned crouched at once as a seat that
+    /// sank (desk 203.9 / 190.9 mm); a seat only once the hips have stood
+    /// at one, 124.6 / 119.2.
+    #[test]
+    fn a_sitter_lowered_before_the_fit_settles_stays_seated() {
+        for seed in [2, 14] {
+            lowered_under(Scenario::Office(Part::Tune), seed, &[("desk", 150.0)]);
+        }
     }
 
     /// Moves seeds 4 and 12 (tuning part): the squatter behind the sitter,
@@ -149,11 +342,18 @@ mod tests {
     #[test]
     fn a_squatter_whose_legs_are_hidden_is_fitted_crouching() {
         for seed in [4, 12] {
-            let (r, stats) = run(Scenario::Moves(Part::Tune), seed, "");
-            assert!(stats.lowered > 0, "seed {seed}: {stats:?}");
-            let squat = scored(&r, "crouch");
-            assert!(squat.mpjpe_mm < 160.0, "seed {seed}: {r}");
-            assert_eq!((r.id_switches, r.duplicates), (0, 0), "seed {seed}: {r}");
+            lowered_under(Scenario::Moves(Part::Tune), seed, &[("crouch", 160.0)]);
+        }
+    }
+
+    /// Moves seeds 3 and 8 (tuning part): the squatter shows the hips
+    /// behind the sitter, stands short and is held seated; kept seated,
+    /// the trunk upright, its crouch MPJPE was 130.1 and 153.9 mm; turned
+    /// crouched once the fit sinks the hips (DEEP_HIPS), 114.2 and 141.2.
+    #[test]
+    fn a_squatter_held_seated_is_crouched_once_the_hips_sink() {
+        for (seed, bar) in [(3, 122.0), (8, 147.5)] {
+            lowered_under(Scenario::Moves(Part::Tune), seed, &[("crouch", bar)]);
         }
     }
 }

@@ -403,7 +403,9 @@ impl Tracker {
         t.fitted = 0;
         t.hidden_by = None;
         t.away = false;
-        t.hips_low = false;
+        t.lowered = None;
+        t.short_run = 0;
+        t.seat_seen = false;
         t.feet.reset();
         let torso = init::person_size_2d(obs);
         let size = torso * obs.raw_scale();

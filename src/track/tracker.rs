@@ -218,9 +218,15 @@ pub struct Track {
     mirror_run: u32,
     /// The posture its fit holds it to (`fit.posture`).
     posture: Posture,
-    /// Its legs unseen and its fitted hips low: the prior holds it
-    /// crouched (`lowered`).
-    hips_low: bool,
+    /// Its legs unseen and its fitted hips low (crouched) or its upright
+    /// stance short (seated): the posture the prior holds it to
+    /// (`lowered`).
+    lowered: Option<Posture>,
+    /// Frames in a row `lowered::stands_short` held.
+    short_run: u32,
+    /// Held seated, its fitted hips have stood at a seat's height
+    /// (`lowered`): a seat that sinks under it is a squat.
+    seat_seen: bool,
     /// Matched last frame and not partly behind anyone nearer: its radial
     /// velocity follows its facing (`heading`).
     in_clear: bool,
@@ -352,7 +358,9 @@ impl Tracker {
             size_err: 0.0,
             mirror_run: 0,
             posture: Posture::Standing,
-            hips_low: false,
+            lowered: None,
+            short_run: 0,
+            seat_seen: false,
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
@@ -563,7 +571,15 @@ impl Tracker {
     fn update(&mut self, i: usize, obs: &Observation, score: f64) {
         let t = &mut self.tracks[i];
         t.posture = self.posture.posture(obs, t.posture);
-        let prior_posture = lowered::prior_posture(self.posture, self.cam.floor.as_ref(), t, obs);
+        let prior_height = self.track_cfg.default_height_m;
+        let prior_posture = lowered::prior_posture(
+            self.posture,
+            &self.cam,
+            prior_height,
+            t,
+            obs,
+            self.overlapped_now[i],
+        );
         self.stats.lowered += u64::from(prior_posture != t.posture);
         let mut w = weights(
             &self.fit_cfg,
