@@ -111,6 +111,21 @@ const SHORT_SDS: f64 = 2.0;
 /// -> 144.9 / 145.9 / 145.9.
 const SHORT_FRAMES: u32 = 2;
 
+/// What `prior_posture` keeps of a track from frame to frame; a new or
+/// restarted track starts from `Lowered::default()`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Lowered {
+    /// The posture the prior holds the track to while set: crouched (its
+    /// legs unseen, its fitted hips low behind someone) or seated (low
+    /// hips behind furniture, or its upright stance short).
+    held: Option<Posture>,
+    /// Frames in a row `stands_short` held.
+    short_run: u32,
+    /// Held seated, its fitted hips have stood at a seat's height
+    /// (DEEP_HIPS or higher): a seat that sinks under it is a squat.
+    seat_seen: bool,
+}
+
 /// The last fit's hip height above `floor` over `t`'s standing hip height.
 fn hips_share(floor: &Floor, t: &Track) -> f64 {
     floor.height_of(coco::mid_hip(&t.sites)) / t.skel.dims.hip_height
@@ -136,7 +151,7 @@ fn stands_short(cam: &Camera, floor: &Floor, t: &Track, obs: &Observation, bar: 
 /// The posture the pose prior holds `t`'s legs to, seen as `obs` by `cam`
 /// under `mode`, `prior_height` the stature an unmeasured person is given,
 /// `behind` whether someone nearer overlaps the track this frame:
-/// `t.lowered` while set, else `t.posture`. A standing track after
+/// `t.lowered`'s held posture while set, else `t.posture`. A standing track after
 /// SETTLED_FITS, with no verdict from the image, is lowered when its last
 /// fit held the hips under LOW_HIPS (crouched `behind` someone, else
 /// seated: the furniture's sitter), seated when `stands_short`
@@ -153,40 +168,39 @@ pub(super) fn prior_posture(
     behind: bool,
 ) -> Posture {
     if Posture::shown_by(obs).is_some() {
-        t.lowered = None;
-        t.short_run = 0;
-        t.seat_seen = false;
+        t.lowered = Lowered::default();
     } else if let (PostureMode::Auto, Some(floor)) = (mode, cam.floor.as_ref()) {
         let share = hips_share(floor, t);
         let bar = prior_height - SHORT_SDS * ADULT_STATURE_SD_M;
         let settled = t.posture == Posture::Standing && t.fitted >= SETTLED_FITS;
         let short = settled && stands_short(cam, floor, t, obs, bar);
-        t.short_run = if short { t.short_run + 1 } else { 0 };
-        t.seat_seen &= t.lowered == Some(Posture::Seated);
+        let low = &mut t.lowered;
+        low.short_run = if short { low.short_run + 1 } else { 0 };
+        low.seat_seen &= low.held == Some(Posture::Seated);
         let cause = match settled {
             false => None,
             true if share < LOW_HIPS && behind => Some(Posture::Crouched),
             true if share < LOW_HIPS => Some(Posture::Seated),
-            true if t.short_run >= SHORT_FRAMES => Some(Posture::Seated),
+            true if low.short_run >= SHORT_FRAMES => Some(Posture::Seated),
             true => None,
         };
         match cause {
             Some(held) => {
-                t.lowered.get_or_insert(held);
+                low.held.get_or_insert(held);
             }
-            None if share > RISEN_HIPS => t.lowered = None,
+            None if share > RISEN_HIPS => low.held = None,
             None => {}
         }
-        if t.lowered == Some(Posture::Seated) {
+        if low.held == Some(Posture::Seated) {
             if share >= DEEP_HIPS {
-                t.seat_seen = true;
-            } else if t.seat_seen {
-                t.lowered = Some(Posture::Crouched);
-                t.seat_seen = false;
+                low.seat_seen = true;
+            } else if low.seat_seen {
+                low.held = Some(Posture::Crouched);
+                low.seat_seen = false;
             }
         }
     }
-    t.lowered.unwrap_or(t.posture)
+    t.lowered.held.unwrap_or(t.posture)
 }
 
 #[cfg(test)]
@@ -259,7 +273,7 @@ mod tests {
         // Held seated (the short stance's verdict): hips at a seat's height
         // stay seated; sunk under DEEP_HIPS, a squat's, crouched from then.
         let sit = Posture::Seated;
-        t.lowered = Some(sit);
+        t.lowered.held = Some(sit);
         let mut held = |share: f64| {
             hips_at(&mut t, &floor, share);
             prior_posture(auto, &floored, h, &mut t, &legless, true)
@@ -271,7 +285,7 @@ mod tests {
         assert_eq!(held(0.35), low);
         assert_eq!(held(0.5), low);
         // Low hips no one nearer overlaps: a seat behind furniture.
-        t.lowered = None;
+        t.lowered = Lowered::default();
         hips_at(&mut t, &floor, 0.6);
         let clear = prior_posture(auto, &floored, h, &mut t, &legless, false);
         assert_eq!((clear, t.posture), (sit, stand));

@@ -403,9 +403,7 @@ impl Tracker {
         t.fitted = 0;
         t.hidden_by = None;
         t.away = false;
-        t.lowered = None;
-        t.short_run = 0;
-        t.seat_seen = false;
+        t.lowered = lowered::Lowered::default();
         t.feet.reset();
         let torso = init::person_size_2d(obs);
         let size = torso * obs.raw_scale();

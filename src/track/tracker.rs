@@ -218,15 +218,9 @@ pub struct Track {
     mirror_run: u32,
     /// The posture its fit holds it to (`fit.posture`).
     posture: Posture,
-    /// Its legs unseen and its fitted hips low (crouched) or its upright
-    /// stance short (seated): the posture the prior holds it to
-    /// (`lowered`).
-    lowered: Option<Posture>,
-    /// Frames in a row `lowered::stands_short` held.
-    short_run: u32,
-    /// Held seated, its fitted hips have stood at a seat's height
-    /// (`lowered`): a seat that sinks under it is a squat.
-    seat_seen: bool,
+    /// Its legs unseen and its fitted hips low or its upright stance
+    /// short: the posture the prior holds it to (`lowered`).
+    lowered: lowered::Lowered,
     /// Matched last frame and not partly behind anyone nearer: its radial
     /// velocity follows its facing (`heading`).
     in_clear: bool,
@@ -358,9 +352,7 @@ impl Tracker {
             size_err: 0.0,
             mirror_run: 0,
             posture: Posture::Standing,
-            lowered: None,
-            short_run: 0,
-            seat_seen: false,
+            lowered: lowered::Lowered::default(),
         };
         Tracker {
             solver: if cfg.fit.solver == "gradient" {
