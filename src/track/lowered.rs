@@ -69,20 +69,24 @@ const LOW_HIPS: f64 = 0.7;
 /// Fitted hips under this share of the hip height, held seated, are a
 /// squat's: a seat holds the hip joints at about the knees' height (0.54
 /// of the hip height in the tables; the office's sitters were fitted at
-/// 0.52-0.8), a squat sinks them below the knees. The moves' squatter
-/// showing the hips behind the sitter (tuning seeds 3 and 8) stood short
-/// and was held seated, the upright trunk wrong for a squat; fitted so,
-/// its hips sank to 0.14-0.3. Measured on the tuning part at 0.3 / 0.35
-/// / 0.4 / 0.45 / 0.5: the squatter (moves 1-24) 146.5 -> 145.3 / 145.3
-/// / 145.3 / 145.2 / 145.2 mm, the office's desk workers 132.3 at 0.45
-/// and under, 134.1 at 0.5; the kiosk (1-96) as before at 0.4. Only a
-/// seat whose hips have stood at DEEP_HIPS or higher sinks so
-/// (`Track::seat_seen`): a new track is lowered while its depth still
-/// settles, the hips at 0.1-0.3 (office seeds 2 and 14's desk workers,
-/// turned crouched at once: desk 203.9 / 190.9 mm, kept seated 124.6 /
-/// 119.2; tuning 1-24 desk 112.4 -> 106.1, desk-up 143.6 -> 140.5, the
-/// squatter 145.3 as before).
-const DEEP_HIPS: f64 = 0.4;
+/// 0.52-0.8 once settled), a squat sinks them below the knees. The moves'
+/// squatter showing the hips behind the sitter (tuning seeds 3 and 8)
+/// stood short and was held seated, the upright trunk wrong for a squat;
+/// fitted so, its hips sank to 0.14-0.3. Only a seat whose hips have
+/// stood at DEEP_HIPS or higher sinks so (`Lowered::seat_seen`): a new
+/// track is lowered while its depth still settles, the hips at 0.1-0.3
+/// (office seeds 2 and 14's desk workers, turned crouched at once: desk
+/// 203.9 / 190.9 mm, kept seated 124.6 / 119.2), and may stand at a seat's
+/// height a frame and sink again while the depth runs on (seed 13's,
+/// fitted 2.6 -> 3.7 m deep in ten frames, its hips 0.65 -> 0.38).
+/// Measured on the tuning part (24 seeds, with `seat_seen`) at 0.25 /
+/// 0.3 / 0.35 / 0.4: the office's desk workers 103.7 / 103.7 / 106.1 /
+/// 106.1 mm (seed 13 135.8 at 0.3, 193.3 at 0.4), desk-up 140.5 / 140.5 /
+/// 142.4 / 140.5, the squatter 145.4 / 145.3 / 145.3 / 145.3 (never
+/// sinking: 146.5); kiosk 1-192, street 1-96 and the approach identical
+/// at 0.3 and 0.4. Requiring 2, 3 or 5 frames sunk at 0.4 instead gained
+/// nothing (desk 106.1).
+const DEEP_HIPS: f64 = 0.3;
 /// Fitted hips above this share of the hip height stand again.
 const RISEN_HIPS: f64 = 0.85;
 /// Fits a track has had before its hips can lower its legs: a new
@@ -280,9 +284,9 @@ mod tests {
         };
         // Lowered with the hips under a seat's height (a fit still
         // settling): a seat until they have stood at one.
-        assert_eq!(held(0.3), sit);
+        assert_eq!(held(0.2), sit);
         assert_eq!(held(0.5), sit);
-        assert_eq!(held(0.35), low);
+        assert_eq!(held(0.25), low);
         assert_eq!(held(0.5), low);
         // Low hips no one nearer overlaps: a seat behind furniture.
         t.lowered = Lowered::default();
@@ -340,10 +344,12 @@ mod tests {
     /// while the new track's depth still settled (the fitted hips at 0.1-0.3
     /// of the hip height), were turned crouched at once as a seat that
     /// sank (desk 203.9 / 190.9 mm); a seat only once the hips have stood
-    /// at one, 124.6 / 119.2.
+    /// at one, 124.6 / 119.2. Seed 13's, its hips at a seat's height one
+    /// frame and 0.38 the next while the depth ran on, was turned crouched
+    /// with DEEP_HIPS at 0.4 (193.3 mm); 135.8 at 0.3.
     #[test]
     fn a_sitter_lowered_before_the_fit_settles_stays_seated() {
-        for seed in [2, 14] {
+        for seed in [2, 13, 14] {
             lowered_under(Scenario::Office(Part::Tune), seed, &[("desk", 150.0)]);
         }
     }
@@ -363,7 +369,7 @@ mod tests {
     /// Moves seeds 3 and 8 (tuning part): the squatter shows the hips
     /// behind the sitter, stands short and is held seated; kept seated,
     /// the trunk upright, its crouch MPJPE was 130.1 and 153.9 mm; turned
-    /// crouched once the fit sinks the hips (DEEP_HIPS), 114.2 and 141.2.
+    /// crouched once the fit sinks the hips (DEEP_HIPS), 113.5 and 142.5.
     #[test]
     fn a_squatter_held_seated_is_crouched_once_the_hips_sink() {
         for (seed, bar) in [(3, 122.0), (8, 147.5)] {
