@@ -53,10 +53,19 @@
 //! hides erred 132.3 mm (desk, tuning 1-24; desk-up 155.5), held seated
 //! when no one overlaps them 112.4 (desk-up 143.6); the squatter, the
 //! kiosk's and the street's figures within 0.5 mm.
+//!
+//! The same stance measures people who stand behind furniture: their feet
+//! never seen, the skeleton kept the prior's stature, and a tall person
+//! at a high desk, seated with the hips hidden, was fitted as a standing
+//! prior-sized one nearer (office seed 13: desk-up 159.0 mm). Once they
+//! stand with the hips seen, the upright stance's stature is a sample for
+//! the track's height (`upright_sample`), kept only if not short
+//! (SAMPLE_SDS): seed 13's 95.4 mm.
 
 use super::*;
 use crate::body::anthropometry::ADULT_STATURE_SD_M;
 use crate::camera::Floor;
+use glam::DVec3;
 
 /// Fitted hips under this share of the skeleton's hip height above the
 /// floor are a crouch or a seat. Chosen on the tuning part (kiosk 1-96,
@@ -114,6 +123,21 @@ const SHORT_SDS: f64 = 2.0;
 /// rule, the desk 163.3 -> 169.6 / 170.2 / 182.5 and the squatter 141.7
 /// -> 144.9 / 145.9 / 145.9.
 const SHORT_FRAMES: u32 = 2;
+/// An upright stance behind furniture (hips seen, legs not) measures the
+/// stature (`upright_sample`) only if it gives no less than this many
+/// population spreads under the prior's mean (1.61 m at the default
+/// 1.70). A seated person's stance comes out short by about a fifth
+/// (office seed 1's 1.87 m desk worker: about 1.5 m), so only people
+/// taller than about 2 m, seated, pass it; people standing shorter than
+/// the bar keep the prior's stature. Measured on the tuning part (office
+/// 1-24) with the bar at 2 / 1 / 0.5 / 0 spreads, against no such sample:
+/// desk-up 140.5 -> 130.0 / 131.2 / 135.2 / 137.5 mm, the counter 97.3 ->
+/// 94.3 throughout, the desk 103.7 -> 117.5 / 102.4 / 102.9 / 103.7
+/// (at 2 spreads the tall seated were measured short: seeds 19 and 21
+/// 87.2 / 135.7 -> 191.5 / 191.8), height error 0.106 -> 0.115 / 0.102 /
+/// 0.097 / 0.097 m; at 1: moves, approach, kiosk 1-192 and street 1-96
+/// within 0.3 mm, one street switch fewer (49-96).
+const SAMPLE_SDS: f64 = 1.0;
 
 /// What `prior_posture` keeps of a track from frame to frame; a new or
 /// restarted track starts from `Lowered::default()`.
@@ -135,21 +159,52 @@ fn hips_share(floor: &Floor, t: &Track) -> f64 {
     floor.height_of(coco::mid_hip(&t.sites)) / t.skel.dims.hip_height
 }
 
+/// The stature an upright stance gives `obs`'s hips and eyes, the eyes
+/// `ahead` off the hips' vertical, when it shows both hips but no knee or
+/// ankle and the image's edge does not cut them off
+/// (`stature::upper_height_sample`): None otherwise.
+fn upright_behind(
+    cam: &Camera,
+    floor: &Floor,
+    obs: &Observation,
+    ahead: DVec3,
+) -> Option<stature::StatureSample> {
+    let hips = [coco::LEFT_HIP, coco::RIGHT_HIP];
+    let legs = coco::KNEES_AND_ANKLES;
+    if hips.iter().any(|&k| obs.conf[k] <= 0.0) || legs.iter().any(|&k| obs.conf[k] > 0.0) {
+        return None;
+    }
+    if stature::legs_below_image(cam, obs) {
+        return None;
+    }
+    stature::upper_height_sample(cam, floor, obs, ahead)
+}
+
 /// Whether `obs` shows both hips but no knee or ankle, the image's edge
 /// not cutting them off, and an upright stance would give its hips and
 /// eyes a stature under `bar` (m): seated or crouched behind something.
 fn stands_short(cam: &Camera, floor: &Floor, t: &Track, obs: &Observation, bar: f64) -> bool {
-    let hips = [coco::LEFT_HIP, coco::RIGHT_HIP];
-    let legs = coco::KNEES_AND_ANKLES;
-    if hips.iter().any(|&k| obs.conf[k] <= 0.0) || legs.iter().any(|&k| obs.conf[k] > 0.0) {
-        return false;
-    }
-    if stature::legs_below_image(cam, obs) {
-        return false;
-    }
     let ahead = stature::eyes_ahead(floor, &t.sites);
-    let upright = stature::upper_height_sample(cam, floor, obs, ahead);
-    upright.is_some_and(|s| s.stature < bar)
+    upright_behind(cam, floor, obs, ahead).is_some_and(|s| s.stature < bar)
+}
+
+/// A stature sample of `t` seen as `obs` standing behind furniture, the
+/// eyes `ahead` off the hips' vertical: its upright stance's
+/// (`upright_behind`) while the prior holds it neither lowered nor
+/// short, if no shorter than SAMPLE_SDS under `prior_height`.
+pub(super) fn upright_sample(
+    cam: &Camera,
+    floor: &Floor,
+    prior_height: f64,
+    t: &Track,
+    obs: &Observation,
+    ahead: DVec3,
+) -> Option<stature::StatureSample> {
+    if t.lowered.held.is_some() || t.lowered.short_run > 0 {
+        return None;
+    }
+    let bar = prior_height - SAMPLE_SDS * ADULT_STATURE_SD_M;
+    upright_behind(cam, floor, obs, ahead).filter(|s| s.stature >= bar)
 }
 
 /// The posture the pose prior holds `t`'s legs to, seen as `obs` by `cam`
@@ -351,6 +406,18 @@ mod tests {
     fn a_sitter_lowered_before_the_fit_settles_stays_seated() {
         for seed in [2, 13, 14] {
             lowered_under(Scenario::Office(Part::Tune), seed, &[("desk", 150.0)]);
+        }
+    }
+
+    /// Office tuning seeds 13 and 16: the person at the high desk, tall
+    /// (1.93 / 1.91 m), seated with the hips hidden, was fitted standing
+    /// near with the prior's stature (desk-up 159.0 / 159.1 mm); measured
+    /// by the upright stance once standing (`upright_sample`), 95.4 /
+    /// 106.6.
+    #[test]
+    fn a_person_standing_up_behind_a_desk_is_measured_by_the_stance() {
+        for seed in [13, 16] {
+            lowered_under(Scenario::Office(Part::Tune), seed, &[("desk-up", 125.0)]);
         }
     }
 

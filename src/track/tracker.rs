@@ -693,6 +693,11 @@ fn set_stature(t: &mut Track, cam: &Camera, h: f64) {
 /// 2.23, jumpers 5.15 -> 4.68, walkers 7.1 -> 5.0 % short; kiosk count
 /// 0.977 -> 0.976. A straight-legged fit of someone on bent knees still
 /// measures them short.
+///
+/// Where no foot is on the floor the sample is the hips' and eyes' of an
+/// upright stance: the image's edge cutting off the legs
+/// (`stature::upper_height_sample`), or furniture hiding them while the
+/// prior holds the track standing (`lowered::upright_sample`).
 fn refine_height(
     cam: &Camera,
     cfg: &TrackingConfig,
@@ -713,18 +718,19 @@ fn refine_height(
         return;
     }
     // Feet on the floor, else the hips and eyes of someone whose legs the
-    // image's lower edge cuts off.
+    // image's lower edge cuts off, or furniture hides (`lowered`).
     let sample = floor.and_then(|f| {
+        // Where the last fit held the face off the hips' vertical.
+        let ahead = match t.fitted {
+            0 => DVec3::ZERO,
+            _ => stature::eyes_ahead(f, &t.sites),
+        };
         stature::height_sample(cam, f, obs, ankle_height, touch, share).or_else(|| {
-            if !stature::legs_below_image(cam, obs) {
-                return None;
+            if stature::legs_below_image(cam, obs) {
+                stature::upper_height_sample(cam, f, obs, ahead)
+            } else {
+                lowered::upright_sample(cam, f, cfg.default_height_m, t, obs, ahead)
             }
-            // Where the last fit held the face off the hips' vertical.
-            let ahead = match t.fitted {
-                0 => DVec3::ZERO,
-                _ => stature::eyes_ahead(f, &t.sites),
-            };
-            stature::upper_height_sample(cam, f, obs, ahead)
         })
     });
     t.height.add(sample);
