@@ -268,6 +268,7 @@ mod tests {
     use super::*;
     use crate::body::skeleton::dof;
     use crate::sim::{Part, Scenario};
+    use crate::track::stature::tests::scene_at;
 
     /// `t`'s last fit with both hips at `share` of its hip height above
     /// `floor`, below the camera's horizon.
@@ -348,6 +349,43 @@ mod tests {
         hips_at(&mut t, &floor, 0.6);
         let clear = prior_posture(auto, &floored, h, &mut t, &legless, false);
         assert_eq!((clear, t.posture), (sit, stand));
+    }
+
+    /// Standing behind a desk before the office's camera (2.4 m high,
+    /// pitched 22 degrees, f = 400), the hips seen and the legs not: the
+    /// upright stance measures a tall person, not one shorter than the bar
+    /// (1.61 m), nor anyone the prior holds lowered or whose stance stood
+    /// short.
+    #[test]
+    fn an_upright_stance_behind_furniture_measures_the_standing_tall() {
+        let camera =
+            "[camera]\nwidth = 640\nheight = 480\nfx = 400.0\nfy = 400.0\ncx = 320.0\ncy = 240.0\n";
+        let tracker = Tracker::new(&Config::from_toml(camera, "camera").unwrap());
+        for (h, kept) in [(1.85, true), (1.65, true), (1.55, false)] {
+            let (cam, floor, skel, mut obs, q) = scene_at(h, 400.0, (2.4, 22.0), 3.5);
+            let mut t = tracker.tracks[0].clone();
+            t.sites = skel.sites(&q);
+            let ahead = stature::eyes_ahead(&floor, &t.sites);
+            let sample =
+                |t: &Track, obs: &Observation| upright_sample(&cam, &floor, 1.7, t, obs, ahead);
+            // Legs seen: the floor's sample, not this one.
+            assert_eq!(sample(&t, &obs), None, "{h}");
+            for k in coco::KNEES_AND_ANKLES {
+                obs.conf[k] = 0.0;
+            }
+            let got = sample(&t, &obs);
+            assert_eq!(got.is_some(), kept, "{h}: {got:?}");
+            if let Some(s) = got {
+                assert!((s.stature - h).abs() < 0.01, "{h}: {s:?}");
+            }
+            t.lowered.short_run = 1;
+            assert_eq!(sample(&t, &obs), None, "{h}: short");
+            t.lowered = Lowered {
+                held: Some(Posture::Seated),
+                ..Lowered::default()
+            };
+            assert_eq!(sample(&t, &obs), None, "{h}: held seated");
+        }
     }
 
     /// `scenario` at `seed`: some track lowered, no ID switch and no

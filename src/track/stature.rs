@@ -296,7 +296,7 @@ pub(super) mod tests {
     /// A person of stature `h` standing `ahead` metres ahead on the floor of
     /// a 640x480 pinhole of focal length `f` mounted at `mount` (height m,
     /// pitch degrees); every keypoint seen, in the image or not.
-    fn scene_at(
+    pub(in crate::track) fn scene_at(
         h: f64,
         f: f64,
         mount: (f64, f64),
