@@ -720,12 +720,12 @@ fn refine_height(
     // Feet on the floor, else the hips and eyes of someone whose legs the
     // image's lower edge cuts off, or furniture hides (`lowered`).
     let sample = floor.and_then(|f| {
-        // Where the last fit held the face off the hips' vertical.
-        let ahead = match t.fitted {
-            0 => DVec3::ZERO,
-            _ => stature::eyes_ahead(f, &t.sites),
-        };
         stature::height_sample(cam, f, obs, ankle_height, touch, share).or_else(|| {
+            // Where the last fit held the face off the hips' vertical.
+            let ahead = match t.fitted {
+                0 => DVec3::ZERO,
+                _ => stature::eyes_ahead(f, &t.sites),
+            };
             if stature::legs_below_image(cam, obs) {
                 stature::upper_height_sample(cam, f, obs, ahead)
             } else {
